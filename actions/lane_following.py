@@ -1,0 +1,103 @@
+"""Following the lane line: pure pursuit on the lane centre estimated in metres, and braking when it is lost."""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+from py_trees.common import Access, Status
+from roverbt.hardware.chassis_geometry import geometry
+from roverbt.hardware.robot import Robot
+
+from roverbt import keys
+from roverbt.clock import Clock
+from roverbt.config import LaneKeepingConfig
+
+
+def pivot_x(kind: str) -> float:
+    """Body-frame x of the point the chassis turns about: the rear axle for Ackermann, the centre otherwise."""
+    return -geometry(kind).wheelbase_m / 2 if kind == "ackermann" else 0.0
+
+
+def pure_pursuit_curvature(target: tuple[float, float], pivot: float) -> float:
+    """Curvature of the arc from the pivot, tangent to the heading, through ``target`` (car frame)."""
+    dx, dy = target[0] - pivot, target[1]
+    d2 = dx * dx + dy * dy
+    return 0.0 if d2 < 1e-9 else 2.0 * dy / d2
+
+
+class FollowLane(py_trees.behaviour.Behaviour):
+    """Drives along the lane centre, the followed line ``line_offset_m`` to its left.
+
+    Speed falls from ``speed_m_s`` towards ``weak_speed_fraction`` of it as fewer ROI bands see the line.
+    Always RUNNING while it has a lane estimate; FAILURE when the blackboard has none.
+    """
+
+    def __init__(self, robot: Robot, clock: Clock, config: LaneKeepingConfig, name: str = "Follow lane") -> None:
+        super().__init__(name)
+        self.robot = robot
+        self.clock = clock
+        self.config = config
+        self.pivot = pivot_x(robot.kind)
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.LANE.path, access=Access.READ)
+
+    def update(self) -> Status:
+        obs = self.bb.get(keys.LANE.path) if self.bb.exists(keys.LANE.path) else None
+        lane = None if obs is None else obs.value
+        cfg = self.config
+        target = None if lane is None else lane.centre_point(self.pivot + cfg.lookahead_m, cfg.line_offset_m)
+        if target is None:
+            self.feedback_message = "no lane estimate"
+            return Status.FAILURE
+        fraction = cfg.weak_speed_fraction + (1.0 - cfg.weak_speed_fraction) * lane.strength
+        v = cfg.speed_m_s * fraction
+        wz = v * pure_pursuit_curvature(target, self.pivot)
+        wz = max(-cfg.max_yaw_rate, min(cfg.max_yaw_rate, wz))
+        self.robot.drive(self, v, 0.0, wz)
+        self.feedback_message = f"v={v:.2f} wz={wz:+.2f}"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            self.robot.release(self)
+
+
+class BrakeToStop(py_trees.behaviour.Behaviour):
+    """Slows the last command linearly to zero over ``lost_timeout_s`` from when the line was last seen.
+
+    RUNNING while the car still moves, SUCCESS once the command is zero.
+    """
+
+    def __init__(self, robot: Robot, clock: Clock, config: LaneKeepingConfig, name: str = "Brake to stop") -> None:
+        super().__init__(name)
+        self.robot = robot
+        self.clock = clock
+        self.config = config
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.LANE.path, access=Access.READ)
+        self._start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def initialise(self) -> None:
+        self._start = self.robot.last_command
+
+    def update(self) -> Status:
+        obs = self.bb.get(keys.LANE.path) if self.bb.exists(keys.LANE.path) else None
+        last_seen = None if obs is None else obs.value.last_seen
+        if last_seen is None:
+            remaining = 0.0
+        else:
+            remaining = 1.0 - (self.clock.now() - last_seen) / self.config.lost_timeout_s
+        k = max(0.0, min(1.0, remaining))
+        vx, vy, wz = (c * k for c in self._start)
+        if k <= 0.0 or math.hypot(vx, vy) < 1e-3:
+            self.robot.stop(self)
+            self.feedback_message = "stopped"
+            return Status.SUCCESS
+        self.robot.drive(self, vx, vy, wz)
+        self.feedback_message = f"{k:.0%} of last speed"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            self.robot.release(self)

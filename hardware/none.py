@@ -1,0 +1,37 @@
+"""The ``none`` backend: a chassis that only records (and optionally prints) what it was told."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import TextIO
+
+
+class RecordingChassis:
+    """Records every command as (time, vx, vy, wz); ``stop()`` records zeros.
+
+    Args:
+        now: clock callable for the time stamps.
+        echo: a stream to print commands to, or None.
+    """
+
+    def __init__(self, now: Callable[[], float], echo: TextIO | None = None) -> None:
+        self._now = now
+        self.log: list[tuple[float, float, float, float]] = []
+        self.echo = echo
+
+    def drive(self, vx: float, vy: float, wz: float) -> None:
+        self.log.append((self._now(), float(vx), float(vy), float(wz)))
+        if self.echo is not None:
+            print(f"t={self._now():.3f} drive vx={vx:+.3f} vy={vy:+.3f} wz={wz:+.3f}", file=self.echo)
+
+    def stop(self) -> None:
+        self.drive(0.0, 0.0, 0.0)
+
+    @property
+    def last_command(self) -> tuple[float, float, float] | None:
+        return self.log[-1][1:] if self.log else None
+
+
+def printing_chassis(now: Callable[[], float]) -> RecordingChassis:
+    return RecordingChassis(now, echo=sys.stderr)

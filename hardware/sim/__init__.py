@@ -1,0 +1,1 @@
+"""The built-in simulator: world data, camera renderer, chassis kinematics, ground-truth metrics."""

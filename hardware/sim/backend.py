@@ -1,0 +1,127 @@
+"""The simulator as a backend: a car in a world, its chassis interface and its camera."""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+from roverbt.hardware.camera_model import CameraModel
+from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
+from roverbt.hardware.sim.metrics import LaneMetrics
+from roverbt.hardware.sim.renderer import Renderer, RenderOptions
+from roverbt.hardware.sim.world import World
+
+
+class SimChassis:
+    """Chassis interface of the simulated car: holds the latest command until the world steps."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._command = (0.0, 0.0, 0.0)
+
+    def drive(self, vx: float, vy: float, wz: float) -> None:
+        with self._lock:
+            self._command = (float(vx), float(vy), float(wz))
+
+    def stop(self) -> None:
+        self.drive(0.0, 0.0, 0.0)
+
+    @property
+    def command(self) -> tuple[float, float, float]:
+        with self._lock:
+            return self._command
+
+
+class SimCar:
+    """A car of one chassis type placed in a world, with its camera renderer and ground-truth metrics.
+
+    Args:
+        world: the loaded world.
+        kind: chassis type.
+        camera: camera model.
+        seed: seeds the start-pose jitter and the camera noise.
+        render_options: image degradations.
+        start_jitter: perturb the start pose (up to 3 cm sideways and 3 degrees) from the seed.
+        texture_m_per_px: ground texture resolution.
+        limits: chassis speed/acceleration limits.
+    """
+
+    def __init__(self, world: World, kind: str, camera: CameraModel, seed: int = 0,
+                 render_options: RenderOptions | None = None, start_jitter: bool = True,
+                 texture_m_per_px: float = 0.002, limits: MotionLimits | None = None) -> None:
+        self.world = world
+        self.rng = np.random.default_rng(seed)
+        lateral = world.lane_centre_offset(world.start_lane)
+        x, y, yaw = world.track.pose_at(world.start_s, lateral)
+        if start_jitter:
+            dl = float(self.rng.uniform(-0.03, 0.03))
+            dyaw = math.radians(float(self.rng.uniform(-3.0, 3.0)))
+            x, y, _ = world.track.pose_at(world.start_s, lateral + dl)
+            yaw += dyaw
+        self.vehicle = Vehicle(kind, x, y, yaw, limits=limits or MotionLimits())
+        self.chassis = SimChassis()
+        self.renderer = Renderer(world, camera, texture_m_per_px)
+        self.render_options = render_options
+        self.metrics = LaneMetrics(world, lane=world.start_lane)
+        self.metrics.update(self.vehicle)
+        self.time = 0.0
+        self._lock = threading.Lock()
+
+    def light_state(self) -> str:
+        return self.world.light_state(self.time)
+
+    def render(self) -> np.ndarray:
+        with self._lock:
+            pose = self.vehicle.pose
+            light = self.light_state()
+        return self.renderer.render(pose, light, self.render_options, self.rng)
+
+    def step(self, dt: float, substeps: int = 1) -> None:
+        """Moves the car by ``dt`` under the chassis's current command and updates the metrics."""
+        cmd = self.chassis.command
+        h = dt / max(1, substeps)
+        with self._lock:
+            for _ in range(max(1, substeps)):
+                self.vehicle.step(cmd, h)
+            self.metrics.update(self.vehicle)
+            self.time += dt
+
+    def truth(self) -> dict[str, float]:
+        v = self.vehicle
+        return {"x": round(v.x, 4), "y": round(v.y, 4), "yaw": round(v.yaw, 4),
+                "cross_track_m": round(self.metrics.cross_track, 4), "speed_m_s": round(v.speed, 4)}
+
+
+class SimCamera:
+    """Camera interface over a :class:`SimCar`: each read renders the car's current view."""
+
+    def __init__(self, car: SimCar, now) -> None:
+        self.car = car
+        self._now = now
+
+    def read(self) -> tuple[np.ndarray | None, float]:
+        stamp = self._now()
+        return self.car.render(), stamp
+
+    def close(self) -> None:
+        pass
+
+
+class SimStepper(threading.Thread):
+    """Steps a :class:`SimCar` in wall-clock time (for real-time runs against the simulator)."""
+
+    def __init__(self, car: SimCar, stop_event: threading.Event, period_s: float = 0.01) -> None:
+        super().__init__(name="sim-world", daemon=True)
+        self.car = car
+        self.stop_event = stop_event
+        self.period_s = period_s
+
+    def run(self) -> None:
+        import time
+
+        last = time.monotonic()
+        while not self.stop_event.wait(self.period_s):
+            now = time.monotonic()
+            self.car.step(now - last)
+            last = now

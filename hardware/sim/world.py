@@ -1,0 +1,131 @@
+"""World description: the road loop, its markings, props and parking area, loaded from YAML data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from roverbt.hardware.sim.track import Track
+
+PROP_TYPES = ("crosswalk", "traffic_light", "sign")
+SIGN_KINDS = ("go", "right", "park")
+
+
+class WorldError(ValueError):
+    """A world file that cannot be used; the message says what is wrong."""
+
+
+@dataclass
+class World:
+    """A loaded world. ``track`` is the yellow edge line; lanes lie to its right (inside the loop)."""
+
+    name: str
+    mat_size: tuple[float, float]
+    colors: dict[str, tuple[int, int, int]]
+    track: Track
+    lane_width: float
+    lanes: int
+    yellow_width: float
+    centre_line: dict[str, float]
+    inner_edge_width: float
+    outer_margin: float
+    inner_margin: float
+    start_s: float
+    start_lane: int
+    props: list[dict[str, Any]] = field(default_factory=list)
+    parking: dict[str, Any] = field(default_factory=dict)
+    light_cycle: tuple[float, float] = (6.0, 8.0)
+
+    def light_state(self, t: float) -> str:
+        """State of the timed traffic-light cycle at sim time ``t``: ``"red"`` then ``"green"``."""
+        red, green = self.light_cycle
+        return "red" if (t % (red + green)) < red else "green"
+
+    def lane_centre_offset(self, lane: int = 0) -> float:
+        """Lateral offset of lane ``lane``'s centre from the yellow line (negative: to its right)."""
+        return -(lane + 0.5) * self.lane_width
+
+    @property
+    def road_inner_edge(self) -> float:
+        """Lateral offset of the road's inside edge (asphalt ends there)."""
+        return -self.lanes * self.lane_width - self.inner_margin
+
+    @property
+    def road_outer_edge(self) -> float:
+        return self.outer_margin
+
+    def props_of(self, kind: str) -> list[dict[str, Any]]:
+        return [p for p in self.props if p["type"] == kind]
+
+
+def default_world_path() -> Path:
+    return Path(str(resources.files("roverbt.hardware.sim") / "worlds" / "default.yaml"))
+
+
+def _rgb(value: Any, name: str) -> tuple[int, int, int]:
+    if not (isinstance(value, list | tuple) and len(value) == 3 and all(0 <= int(c) <= 255 for c in value)):
+        raise WorldError(f"colour {name!r} must be three numbers 0..255")
+    return int(value[0]), int(value[1]), int(value[2])
+
+
+def load_world(path: str | Path | None = None) -> World:
+    """Loads a world description.
+
+    Args:
+        path: a YAML file; None for the built-in default world.
+
+    Raises:
+        WorldError: unreadable file or a missing / malformed entry.
+    """
+    path = Path(path) if path is not None else default_world_path()
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise WorldError(f"cannot read world file {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise WorldError(f"world file {path} is not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise WorldError(f"world file {path} must hold a mapping")
+    try:
+        road = data["road"]
+        loop = road["loop"]
+        track = Track.rounded_rectangle(tuple(loop["centre"]), tuple(loop["size"]), float(loop["corner_radius"]),
+                                        bool(loop.get("clockwise", True)))
+        colors = {k: _rgb(v, k) for k, v in data["colors"].items()}
+        for needed in ("floor", "mat", "backdrop", "asphalt", "yellow", "white"):
+            if needed not in colors:
+                raise WorldError(f"world file {path}: colours lack {needed!r}")
+        props = list(data.get("props") or [])
+        for prop in props:
+            if prop.get("type") not in PROP_TYPES:
+                raise WorldError(f"world file {path}: prop type {prop.get('type')!r} is not one of {PROP_TYPES}")
+            if prop["type"] == "sign" and prop.get("kind") not in SIGN_KINDS:
+                raise WorldError(f"world file {path}: sign kind {prop.get('kind')!r} is not one of {SIGN_KINDS}")
+            prop["s"] = float(prop["s"]) % track.length
+        start = data.get("start") or {}
+        return World(
+            name=str(data.get("name", path.stem)),
+            mat_size=(float(data["mat"]["size"][0]), float(data["mat"]["size"][1])),
+            colors=colors,
+            track=track,
+            lane_width=float(road["lane_width"]),
+            lanes=int(road.get("lanes", 2)),
+            yellow_width=float(road["yellow_width"]),
+            centre_line={k: float(v) for k, v in road["centre_line"].items()},
+            inner_edge_width=float(road.get("inner_edge_width", 0.0)),
+            outer_margin=float(road.get("outer_margin", 0.03)),
+            inner_margin=float(road.get("inner_margin", 0.03)),
+            start_s=float(start.get("s", 0.0)),
+            start_lane=int(start.get("lane", 0)),
+            props=props,
+            parking=dict(data.get("parking") or {}),
+            light_cycle=(float((data.get("traffic_light") or {}).get("red_s", 6.0)),
+                         float((data.get("traffic_light") or {}).get("green_s", 8.0))),
+        )
+    except WorldError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise WorldError(f"world file {path} is malformed: {type(exc).__name__}: {exc}") from None

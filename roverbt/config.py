@@ -1,0 +1,192 @@
+"""Every tunable in one place, with documented defaults; a YAML file may override any of them.
+
+Override file layout mirrors the sections below, e.g.::
+
+    lane_keeping:
+      speed_m_s: 0.3
+    camera:
+      pitch_deg: 22
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from roverbt.hardware.camera_model import CameraModel
+from roverbt.perception.lane import DEFAULT_ROIS, Roi
+
+
+class ConfigError(ValueError):
+    """An override file or value that cannot be used."""
+
+
+@dataclass(frozen=True)
+class LaneDetectionConfig:
+    """Lane line detection (the vendor algorithm's inputs).
+
+    Attributes:
+        color: colour entry of the thresholds file to follow.
+        lab_config: vendor-format ``lab_config.yaml``; None uses the thresholds shipped for the simulator.
+        rois: (row_min, row_max, col_min, col_max, weight) bands, nearest first; the course's defaults.
+    """
+
+    color: str = "yellow"
+    lab_config: str | None = None
+    rois: tuple[Roi, ...] = DEFAULT_ROIS
+
+
+@dataclass(frozen=True)
+class LaneKeepingConfig:
+    """Lane keeping control.
+
+    Attributes:
+        speed_m_s: cruising speed when the line is seen in every band (the vendor drives at 0.15).
+        weak_speed_fraction: speed fraction when the line is seen in the weakest way (only the far band).
+        lookahead_m: pure-pursuit look-ahead distance from the car's pivot to the target on the lane centre.
+        line_offset_m: where the followed line lies, left of the lane centre (half the lane width).
+        stale_after_s: a lane observation older than this counts as no observation.
+        lost_timeout_s: after the line was last seen, the car brakes to a standstill within this time.
+        max_yaw_rate: |wz| limit of the lane-following command, rad/s (the vendor's is 0.8 at 0.15 m/s).
+    """
+
+    speed_m_s: float = 0.25
+    weak_speed_fraction: float = 0.4
+    lookahead_m: float = 0.30
+    line_offset_m: float = 0.18
+    stale_after_s: float = 0.25
+    lost_timeout_s: float = 0.6
+    max_yaw_rate: float = 1.5
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Host-side safety.
+
+    Attributes:
+        watchdog_timeout_s: the chassis is stopped when no command arrived for this long (the board has none).
+    """
+
+    watchdog_timeout_s: float = 0.3
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The built-in simulator.
+
+    Attributes:
+        world: world description file; None for the built-in default world.
+        dt_s: lockstep tick period (the camera's frame period).
+        substeps: kinematic integration steps per tick.
+        texture_m_per_px: ground texture resolution.
+        noise_std: camera pixel noise (0..255 scale); 0 renders clean frames.
+        blur_sigma: camera blur in pixels.
+        brightness: lighting level multiplier.
+    """
+
+    world: str | None = None
+    dt_s: float = 1.0 / 30.0
+    substeps: int = 2
+    texture_m_per_px: float = 0.002
+    noise_std: float = 0.0
+    blur_sigma: float = 0.0
+    brightness: float = 1.0
+
+
+@dataclass(frozen=True)
+class RunnerConfig:
+    """Real-time runner.
+
+    Attributes:
+        tick_hz: tree tick rate.
+        view_hz: live terminal view refresh rate.
+    """
+
+    tick_hz: float = 30.0
+    view_hz: float = 8.0
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration; ``Config()`` is the documented defaults."""
+
+    lane: LaneDetectionConfig = field(default_factory=LaneDetectionConfig)
+    lane_keeping: LaneKeepingConfig = field(default_factory=LaneKeepingConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    runner: RunnerConfig = field(default_factory=RunnerConfig)
+    camera: CameraModel = field(default_factory=CameraModel)
+
+    def with_overrides(self, overrides: dict[str, Any], where: str = "overrides") -> Config:
+        """Returns a copy with ``{section: {field: value}}`` applied.
+
+        Raises:
+            ConfigError: unknown section or field, or a value of the wrong kind.
+        """
+        if not isinstance(overrides, dict):
+            raise ConfigError(f"{where}: expected a mapping of sections")
+        sections = {}
+        for name, values in overrides.items():
+            if name not in {f.name for f in dataclasses.fields(self)}:
+                raise ConfigError(f"{where}: unknown section {name!r}")
+            current = getattr(self, name)
+            if not isinstance(values, dict):
+                raise ConfigError(f"{where}: section {name!r} must be a mapping")
+            known = {f.name: f for f in dataclasses.fields(current)}
+            changes = {}
+            for key, value in values.items():
+                if key not in known:
+                    raise ConfigError(f"{where}: {name} has no setting {key!r}")
+                changes[key] = _coerce(value, getattr(current, key), f"{where}: {name}.{key}")
+            sections[name] = dataclasses.replace(current, **changes)
+        return dataclasses.replace(self, **sections)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: _plain(dataclasses.asdict(getattr(self, f.name))) for f in dataclasses.fields(self)}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _coerce(value: Any, default: Any, where: str) -> Any:
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} must be true or false")
+        return value
+    if isinstance(default, int | float) and not isinstance(default, bool):
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise ConfigError(f"{where} must be a number")
+        return type(default)(value)
+    if isinstance(default, tuple):
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{where} must be a list")
+        return tuple(tuple(v) if isinstance(v, list) else v for v in value)
+    if default is None or isinstance(default, str):
+        if value is not None and not isinstance(value, str):
+            raise ConfigError(f"{where} must be text")
+        return value
+    return value
+
+
+def load_config(path: str | Path | None) -> Config:
+    """Defaults, with the overrides of a YAML file when ``path`` is given."""
+    config = Config()
+    if path is None:
+        return config
+    p = Path(path)
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {p}: {exc.strerror or exc}") from None
+    except yaml.YAMLError:
+        raise ConfigError(f"config file {p} is not valid YAML") from None
+    return config.with_overrides(data, str(p))

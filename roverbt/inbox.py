@@ -1,0 +1,57 @@
+"""Thread-safe staging inbox: workers post results from any thread; the tick thread commits them.
+
+The py_trees blackboard has no locks, so only the tick thread writes it, in one go, before each tick.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import py_trees
+
+from roverbt import keys
+from roverbt.stamped import Stamped
+
+
+class Inbox:
+    """Collects the newest stamped value per key until the next commit.
+
+    Args:
+        allowed: the keys that may be posted (default: all keys in :mod:`roverbt.keys`).
+    """
+
+    def __init__(self, allowed: tuple[keys.Key, ...] = keys.ALL_KEYS) -> None:
+        self._lock = threading.Lock()
+        self._pending: dict[str, Stamped[Any]] = {}
+        self._clients: dict[str, py_trees.blackboard.Client] = {}
+        self._allowed = {k.path for k in allowed}
+        for key in allowed:
+            ns = keys.namespace(key)
+            client = self._clients.get(ns)
+            if client is None:
+                client = py_trees.blackboard.Client(name=f"inbox{ns}")
+                self._clients[ns] = client
+            client.register_key(key=key.path, access=py_trees.common.Access.WRITE)
+
+    def post(self, key: keys.Key | str, value: Any, stamp: float) -> None:
+        """Stages ``value`` observed at ``stamp``; an older stamp than the one staged is ignored."""
+        path = str(key)
+        if path not in self._allowed:
+            raise KeyError(f"{path} is not a blackboard key this inbox may write")
+        item = value if isinstance(value, Stamped) else Stamped(value, float(stamp))
+        with self._lock:
+            old = self._pending.get(path)
+            if old is None or item.stamp >= old.stamp:
+                self._pending[path] = item
+
+    def commit(self, *_: Any) -> int:
+        """Writes everything staged to the blackboard; returns how many keys were written.
+
+        Accepts and ignores extra arguments so it can be a py_trees pre-tick handler.
+        """
+        with self._lock:
+            pending, self._pending = self._pending, {}
+        for path, item in pending.items():
+            self._clients[keys.namespace(path)].set(path, item, overwrite=True)
+        return len(pending)

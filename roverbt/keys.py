@@ -1,0 +1,43 @@
+"""Every blackboard key, with the type of value it holds. The one place keys are named.
+
+All values are :class:`roverbt.stamped.Stamped` wrappers around the type listed here. Perception
+workers post through the staging inbox (:mod:`roverbt.inbox`); the runner commits the inbox before
+each tick, so the tree sees one consistent snapshot. Behaviours register READ access for what they read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Key:
+    """A blackboard key: its absolute path, the value type and what it means."""
+
+    path: str
+    type: str
+    doc: str
+
+    def __str__(self) -> str:
+        return self.path
+
+
+LANE = Key("/perception/lane", "roverbt.perception.lane_estimate.LaneEstimate",
+           "lane line seen in the latest frame: vendor angle, band centres, ground estimate in metres")
+OBJECTS = Key("/perception/objects", "list[Detection]", "objects detected in the latest frame (signs, lights)")
+TRAFFIC_LIGHT = Key("/perception/traffic_light", "str | None", "traffic-light state ahead: 'red', 'green' or None")
+POSE = Key("/perception/pose", "BodyPose | None", "body key points of the nearest person")
+HANDS = Key("/perception/hands", "list[Hand]", "hand key points")
+FACE = Key("/perception/face", "Face | None", "the nearest face")
+ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]", "odometry pose (x, y, yaw) in the odom frame")
+COMMAND = Key("/robot/command", "tuple[float, float, float]", "the chassis command (vx, vy, wz) last sent")
+SAFETY_STOP = Key("/safety/stop_reason", "str | None", "why the safety layer stopped the car, None when it did not")
+
+ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, POSE, HANDS, FACE, ODOMETRY, COMMAND, SAFETY_STOP)
+BY_PATH: dict[str, Key] = {k.path: k for k in ALL_KEYS}
+
+
+def namespace(key: Key | str) -> str:
+    """The first path component of a key, e.g. ``/perception``."""
+    path = str(key)
+    return "/" + path.strip("/").split("/")[0]

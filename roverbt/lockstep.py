@@ -1,0 +1,120 @@
+"""Lockstep runs in the simulator: render, perceive, commit, tick, act, step the world by dt. Deterministic."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from roverbt.clock import SimClock
+from roverbt.config import Config
+from roverbt.hardware.robot import Robot
+from roverbt.hardware.sim.backend import SimCar
+from roverbt.hardware.sim.renderer import RenderOptions
+from roverbt.hardware.sim.world import load_world
+from roverbt.modes import Mode
+from roverbt.session import TreeSession
+from roverbt.watchdog import ChassisWatchdog
+
+STALL_S = 3.0  # a run ends early once the car has stood still this long (the tree gave up)
+
+
+@dataclass(frozen=True)
+class StopAfter:
+    """When a run ends: the first limit reached. At least one must be set."""
+
+    laps: int | None = None
+    ticks: int | None = None
+    duration_s: float | None = None
+
+
+class LockstepRunner:
+    """Runs a mode's tree against the simulated car, one frame per tick.
+
+    Args:
+        mode: the mode to run.
+        config: configuration.
+        chassis: chassis type.
+        seed: seeds start-pose jitter and camera noise; the same seed gives the same run.
+    """
+
+    def __init__(self, mode: Mode, config: Config, chassis: str = "mecanum", seed: int = 0) -> None:
+        self.config = config
+        self.mode = mode
+        self.seed = seed
+        sim = config.sim
+        options = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
+        self.car = SimCar(load_world(sim.world), chassis, config.camera, seed, options,
+                          texture_m_per_px=sim.texture_m_per_px)
+        self.clock = SimClock()
+        self.watchdog = ChassisWatchdog(self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)
+        self.robot = Robot(self.watchdog, kind=chassis)
+        self.session = TreeSession(mode, self.robot, config, self.clock)
+        self.ticks = 0
+        self._still_since: float | None = None
+
+    def step(self) -> None:
+        """One tick: render, perceive, commit + tick, watchdog check, step the world by dt."""
+        stamp = self.clock.now()
+        frame = self.car.render()
+        self.session.perceive(frame, stamp)
+        self.session.tick()
+        self.watchdog.check()
+        self.car.step(self.config.sim.dt_s, self.config.sim.substeps)
+        self.clock.advance(self.config.sim.dt_s)
+        self.ticks += 1
+        if self.car.vehicle.speed < 1e-3 and not self.watchdog.moving:
+            self._still_since = self.clock.now() if self._still_since is None else self._still_since
+        else:
+            self._still_since = None
+
+    @property
+    def stalled(self) -> bool:
+        return self._still_since is not None and self.clock.now() - self._still_since >= STALL_S
+
+    def done(self, until: StopAfter) -> bool:
+        return ((until.laps is not None and self.car.metrics.laps >= until.laps)
+                or (until.ticks is not None and self.ticks >= until.ticks)
+                or (until.duration_s is not None and self.clock.now() >= until.duration_s - 1e-9)
+                or self.stalled)
+
+    def run(self, until: StopAfter, on_tick: Callable[[LockstepRunner], None] | None = None) -> dict[str, Any]:
+        """Ticks until a limit is reached (or the car stalls); the chassis is stopped however it ends.
+
+        Returns:
+            the run summary (see :meth:`summary`).
+        """
+        if until.laps is None and until.ticks is None and until.duration_s is None:
+            raise ValueError("give a run limit: laps, ticks or duration")
+        started = time.perf_counter()
+        try:
+            while not self.done(until):
+                self.step()
+                if on_tick is not None:
+                    on_tick(self)
+        finally:
+            self.session.shutdown()
+            self.wall_seconds = time.perf_counter() - started
+        return self.summary()
+
+    def summary(self) -> dict[str, Any]:
+        m = self.car.metrics
+        wall = getattr(self, "wall_seconds", 0.0)
+        return {
+            "mode": self.mode.name,
+            "chassis": self.robot.kind,
+            "seed": self.seed,
+            "ticks": self.ticks,
+            "sim_seconds": round(self.clock.now(), 3),
+            "wall_seconds": round(wall, 3),
+            "ticks_per_second": round(self.ticks / wall, 1) if wall > 0 else None,
+            "laps": m.laps,
+            "lap_fraction": round(m.lap_fraction, 3),
+            "departures": m.departures,
+            "cross_track_rms_m": round(m.cross_track_rms, 4),
+            "cross_track_max_m": round(m.cross_track_max, 4),
+            "distance_m": round(m.distance_m, 3),
+            "watchdog_trips": self.watchdog.trips,
+            "stalled": self.stalled,
+        }

@@ -1,0 +1,68 @@
+"""The mode registry: each mode is a tree builder plus the perception workers it needs."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import py_trees
+
+from roverbt import keys
+from roverbt.clock import Clock
+from roverbt.config import Config
+from roverbt.hardware.robot import Robot
+
+
+class UnknownModeError(KeyError):
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+@dataclass(frozen=True)
+class WorkerSpec:
+    """A perception worker a mode needs: the blackboard key it fills and how to make it from the config."""
+
+    key: keys.Key
+    make: Callable[[Config], Any]
+
+
+@dataclass(frozen=True)
+class Mode:
+    name: str
+    description: str
+    build: Callable[[Robot, Config, Clock], py_trees.behaviour.Behaviour]
+    workers: tuple[WorkerSpec, ...]
+
+
+def _lane_worker(config: Config) -> Any:
+    from roverbt.perception.lane import LaneDetector
+    from roverbt.perception.lane_estimate import LaneEstimator
+
+    lc = config.lane
+    return LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera)
+
+
+def _registry() -> dict[str, Mode]:
+    from roverbt.trees import lane_keeping
+
+    lane = WorkerSpec(keys.LANE, _lane_worker)
+    return {
+        "lane-keeping": Mode("lane-keeping", lane_keeping.DESCRIPTION, lane_keeping.build, (lane,)),
+    }
+
+
+MODES: dict[str, Mode] = _registry()
+
+
+def get_mode(name: str) -> Mode:
+    """Looks up a mode by name.
+
+    Raises:
+        UnknownModeError: with a message listing the known modes.
+    """
+    try:
+        return MODES[name]
+    except KeyError:
+        raise UnknownModeError(f"unknown mode {name!r}; known modes: {', '.join(sorted(MODES))} "
+                               f"(see `roverbt modes`)") from None
