@@ -22,7 +22,7 @@ def create_lane_keeping_subtree(robot: Robot, config: Config, clock: Clock) -> p
     brake = py_trees.composites.Sequence("Lane just lost", memory=False, children=[
         LaneSeenWithin(clock, lk.lost_timeout_s), BrakeToStop(robot, clock, lk)])
     return py_trees.composites.Selector("Lane keeping", memory=False, children=[
-        follow, brake, StopChassis(robot, "Stop: no lane")])
+        follow, brake, StopChassis(robot, "Hold stopped")])
 
 
 def build(robot: Robot, config: Config, clock: Clock) -> py_trees.behaviour.Behaviour:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import threading
+import time
+from collections.abc import Callable
 
 import numpy as np
 from roverbt.hardware.camera_model import CameraModel
@@ -94,13 +96,19 @@ class SimCar:
 
 
 class SimCamera:
-    """Camera interface over a :class:`SimCar`: each read renders the car's current view."""
+    """Camera interface over a :class:`SimCar`: renders the car's current view at ``fps`` frames per second."""
 
-    def __init__(self, car: SimCar, now) -> None:
+    def __init__(self, car: SimCar, now: Callable[[], float], fps: float = 30.0) -> None:
         self.car = car
         self._now = now
+        self.period = 1.0 / fps
+        self._next = time.monotonic()
 
     def read(self) -> tuple[np.ndarray | None, float]:
+        delay = self._next - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        self._next = max(self._next + self.period, time.monotonic() - self.period)
         stamp = self._now()
         return self.car.render(), stamp
 
@@ -118,8 +126,6 @@ class SimStepper(threading.Thread):
         self.period_s = period_s
 
     def run(self) -> None:
-        import time
-
         last = time.monotonic()
         while not self.stop_event.wait(self.period_s):
             now = time.monotonic()
