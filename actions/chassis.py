@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import py_trees
 from py_trees.common import Status
+
 from roverbt.hardware.robot import Robot
 
 

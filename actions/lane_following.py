@@ -6,12 +6,12 @@ import math
 
 import py_trees
 from py_trees.common import Access, Status
-from roverbt.hardware.chassis_geometry import geometry
-from roverbt.hardware.robot import Robot
 
 from roverbt import keys
 from roverbt.clock import Clock
 from roverbt.config import LaneKeepingConfig
+from roverbt.hardware.chassis_geometry import geometry
+from roverbt.hardware.robot import Robot
 
 
 def pivot_x(kind: str) -> float:
@@ -79,7 +79,8 @@ class BrakeToStop(py_trees.behaviour.Behaviour):
         self._start: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def initialise(self) -> None:
-        self._start = self.robot.last_command
+        # Not last_command: the preempted follower has just released (zeroed) it in this same tick.
+        self._start = self.robot.last_motion
 
     def update(self) -> Status:
         obs = self.bb.get(keys.LANE.path) if self.bb.exists(keys.LANE.path) else None

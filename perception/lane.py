@@ -15,6 +15,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+
 from roverbt.perception.lab_config import lab_thresholds, load_lab_config
 
 Roi = tuple[int, int, int, int, float]

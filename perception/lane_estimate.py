@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from roverbt.hardware.camera_model import CameraModel
 from roverbt.perception.lane import LaneDetector, LaneResult
 

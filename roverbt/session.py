@@ -51,8 +51,12 @@ class TreeSession:
         return None if tip is None else tip.name
 
     def shutdown(self) -> None:
-        self.tree.interrupt()
-        self.robot.stop(None)
+        """Stops the tree (running behaviours terminate and cancel motion), then the chassis, whatever they did."""
+        try:
+            self.root.stop(py_trees.common.Status.INVALID)
+            self.tree.shutdown()
+        finally:
+            self.robot.stop(None)
 
 
 def blackboard_snapshot() -> dict[str, Any]:

@@ -35,24 +35,26 @@ from roverbt.perception.lane_estimate import LaneEstimate
 from roverbt.stamped import Stamped
 
 
-def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands: int = 3,
+def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands: int | tuple[int, ...] = 3,
                   seen_at: float | None = 0.0) -> LaneEstimate:
     """A hand-made lane observation: the line ``line_y_m`` left of the car centre, at ``heading_deg``.
 
     Args:
         line_y_m: lateral position of the line at the car centre; None for "no line in view".
         heading_deg: direction of the line relative to the car (positive: turns left).
-        bands: how many of the default ROI bands saw the line (nearest first), 0..3.
+        bands: how many of the default ROI bands saw the line (nearest first), 0..3, or which ones
+            (indices into the default ROIs, 0 = nearest).
         seen_at: stamp of the latest frame that saw the line: the observation's own stamp when it sees one.
     """
     weights = tuple(r[4] for r in DEFAULT_ROIS)
-    if line_y_m is None or bands == 0:
+    seen = tuple(range(bands)) if isinstance(bands, int) else tuple(bands)
+    if line_y_m is None or not seen:
         det = LaneResult(None, -1.0, (None,) * len(weights), (0.0,) * len(weights), weights)
         return LaneEstimate(det, (), None, None, seen_at)
-    centers = tuple((100.0, 465.0 - 60.0 * i) if i < bands else None for i in range(len(weights)))
+    centers = tuple((100.0, 465.0 - 60.0 * i) if i in seen else None for i in range(len(weights)))
     det = LaneResult(10.0, 100.0, centers, tuple(400.0 if c else 0.0 for c in centers), weights)
     h = math.radians(heading_deg)
-    pts = tuple((x, line_y_m + math.tan(h) * x) for x in (0.37, 0.44, 0.52)[:bands])
+    pts = tuple((x, line_y_m + math.tan(h) * x) for i, x in enumerate((0.37, 0.44, 0.52)) if i in seen)
     return LaneEstimate(det, pts, line_y_m, h, seen_at)
 
 
@@ -131,8 +133,9 @@ class TreeHarness:
         return {b.name: b.status for b in self.root.iterate()}
 
     def shutdown(self) -> None:
-        """Interrupts the tree (every running behaviour terminates and cancels its motion)."""
-        self.tree.interrupt()
+        """Stops the tree: every running behaviour terminates and cancels its motion."""
+        self.root.stop(py_trees.common.Status.INVALID)
+        self.tree.shutdown()
 
 
 @pytest.fixture(autouse=True)

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import lane_pose
 
+from conftest import lane_pose
 from roverbt.hardware.sim.renderer import RenderOptions
 from roverbt.perception.lab_config import LabConfigError, lab_thresholds, load_lab_config
 from roverbt.perception.lane import DEFAULT_ROIS, LaneDetector

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import lane_pose
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import lane_pose
 from roverbt.hardware.camera_model import CameraModel
 from roverbt.hardware.sim.kinematics import Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics

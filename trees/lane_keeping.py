@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import py_trees
+
 from roverbt.actions.chassis import StopChassis
 from roverbt.actions.lane_following import BrakeToStop, FollowLane
-from roverbt.conditions.lane import LaneSeenWithin, LaneVisible
-from roverbt.hardware.robot import Robot
-
 from roverbt.clock import Clock
+from roverbt.conditions.lane import LaneSeenWithin, LaneVisible
 from roverbt.config import Config
+from roverbt.hardware.robot import Robot
 
 DESCRIPTION = "follow the yellow edge line around the road; brake and stop when the line is lost"
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from roverbt.hardware.sim.world import World
 
 _SHIFT = 4  # fixed-point bits for sub-pixel polygon drawing

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from roverbt.hardware.sim.kinematics import Vehicle
 from roverbt.hardware.sim.world import World
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from roverbt.hardware.camera_model import CameraModel
 from roverbt.hardware.sim.ground import GroundTexture, paint_ground
 from roverbt.hardware.sim.sprites import prop_sprite

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
 from roverbt.hardware.sim.track import Track
 
 PROP_TYPES = ("crosswalk", "traffic_light", "sign")
