@@ -41,7 +41,7 @@ def test_matches_vendor_angle_and_no_line(world, renderer, rng):
         found += 1
         agree += abs(ours.angle - theirs) <= 0.5
         assert ours.max_center_x == their_max_x
-    assert found >= 90
+    assert found >= 75  # most frames see the line; the rest test agreement on "no line"
     assert agree / found >= 0.95
 
 

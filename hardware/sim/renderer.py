@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -217,15 +218,27 @@ def _paste(frame: np.ndarray, sprite: np.ndarray, dst: np.ndarray) -> None:
     np.copyto(roi, patch[:, :, :3], where=patch[:, :, 3:4] > 127)
 
 
+_NOISE_POOL_FRAMES = 4
+
+
+@functools.cache
+def _noise_pool(std: float, height: int, width: int) -> np.ndarray:
+    """A tall block of Gaussian noise (int16); frames take a random window of it, which is far cheaper
+    than drawing 900k fresh samples per frame."""
+    return np.random.default_rng(0).normal(0.0, std, (height * _NOISE_POOL_FRAMES, width, 3)).round().astype(np.int16)
+
+
 def degrade(frame: np.ndarray, options: RenderOptions, rng: np.random.Generator) -> np.ndarray:
     """Applies lighting, colour cast, blur and noise to a rendered frame."""
     out = frame
-    gains = np.array(options.color_cast, np.float32) * options.brightness
+    gains = np.array(options.color_cast, np.float64) * options.brightness
     if not np.allclose(gains, 1.0):
-        out = np.clip(out.astype(np.float32) * gains, 0, 255).astype(np.uint8)
+        out = cv2.multiply(out, (*gains.tolist(), 0.0), dtype=cv2.CV_8U)
     if options.blur_sigma > 0:
         out = cv2.GaussianBlur(out, (0, 0), options.blur_sigma)
     if options.noise_std > 0:
-        noise = rng.normal(0.0, options.noise_std, out.shape).astype(np.float32)
-        out = np.clip(out.astype(np.float32) + noise, 0, 255).astype(np.uint8)
+        h, w = out.shape[:2]
+        pool = _noise_pool(float(options.noise_std), h, w)
+        row = int(rng.integers(0, pool.shape[0] - h + 1))
+        out = cv2.add(out, pool[row:row + h], dtype=cv2.CV_8U)
     return out
