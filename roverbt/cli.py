@@ -39,14 +39,17 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text} must be at least 1")
-    return value
+def _int_at_least(minimum: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text} must be at least {minimum}")
+        return value
+
+    return parse
 
 
 def _positive_float(text: str) -> float:
@@ -56,16 +59,6 @@ def _positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not value > 0:
         raise argparse.ArgumentTypeError(f"{text} must be greater than 0")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError("the seed must be 0 or more")
     return value
 
 
@@ -85,10 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("mode")
     run.add_argument("--chassis", choices=CHASSIS_TYPES, default="mecanum")
     limit = run.add_mutually_exclusive_group()
-    limit.add_argument("--laps", type=_positive_int, help="stop after N laps (default: 1 in the simulator)")
-    limit.add_argument("--ticks", type=_positive_int, help="stop after N ticks")
+    limit.add_argument("--laps", type=_int_at_least(1), help="stop after N laps (default: 1 in the simulator)")
+    limit.add_argument("--ticks", type=_int_at_least(1), help="stop after N ticks")
     limit.add_argument("--duration", type=_positive_float, metavar="S", help="stop after S seconds")
-    run.add_argument("--seed", type=_seed, default=0, help="seeds the start pose and camera noise (default 0)")
+    run.add_argument("--seed", type=_int_at_least(0), default=0,
+                     help="seeds the start pose and camera noise (default 0)")
     run.add_argument("--speed", type=_positive_float, metavar="M_PER_S",
                      help=f"cruising speed, up to {MAX_SPEED_M_S} (default from the config)")
     run.add_argument("--json", action="store_true", help="print only one JSON object with the run's figures")
