@@ -1,0 +1,1 @@
+"""Trajectory optimisation with CasADi (IPOPT) for manoeuvres such as parking."""

@@ -1,0 +1,275 @@
+"""Parking manoeuvres by trajectory optimisation: CasADi + IPOPT, multiple shooting, free final time.
+
+The NLP is built once per chassis type and obstacle count, with the start pose, goal pose and
+obstacle rectangles as parameters, and reused for every request; a re-plan warm-starts from the
+previous solution. Every solve is capped in wall time; when the first attempt fails, a second one
+starts from a scripted initial guess, and if that fails too the request fails with a reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from roverbt.planning.geometry import Pose, Rect, footprint, overlap, wrap
+from roverbt.planning.models import ChassisModel, PlanLimits, chassis_model
+
+SUPERELLIPSE_POWER = 6  # a rectangle's inside is (|dx/a|^p + |dy/b|^p)^(1/p) < 1, a little rounded at the corners
+
+
+class PlanningError(RuntimeError):
+    """The planner could not give a trajectory. ``reason`` is infeasible, timed_out or bad_request."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A planned manoeuvre: node times, model states (N+1, nx) and controls (N, nu)."""
+
+    model: ChassisModel
+    t: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def state_at(self, t: float) -> np.ndarray:
+        """State at time ``t`` (clamped to the plan), linearly interpolated."""
+        t = min(max(t, 0.0), self.duration)
+        return np.array([np.interp(t, self.t, self.states[:, i]) for i in range(self.states.shape[1])])
+
+    def centre_pose(self, state: np.ndarray) -> Pose:
+        """Chassis-centre pose of a model state (the model's reference point may be the rear axle)."""
+        x, y, th = float(state[0]), float(state[1]), float(state[2])
+        off = -self.model.ref_offset
+        return x + off * math.cos(th), y + off * math.sin(th), th
+
+    def centre_path(self) -> np.ndarray:
+        return np.array([self.centre_pose(s)[:2] for s in self.states])
+
+    @property
+    def reverses(self) -> bool:
+        v = self.states[:, 3]
+        return bool((v < -1e-3).any())
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    trajectory: Trajectory
+    solve_ms: float
+    iterations: int
+    warm: bool
+    attempts: int
+
+
+class ParkingPlanner:
+    """Plans collision-free manoeuvres between two chassis-centre poses among rectangular obstacles.
+
+    Args:
+        kind: chassis type.
+        n_obstacles: how many obstacle rectangles each request carries (fixed per NLP).
+        limits: speed, acceleration and steering-rate limits.
+        intervals: shooting intervals.
+        cap_s: wall-time cap of one IPOPT solve.
+        clearance: extra distance kept from obstacles, m.
+    """
+
+    def __init__(self, kind: str, n_obstacles: int, limits: PlanLimits | None = None, intervals: int = 30,
+                 cap_s: float = 0.5, clearance: float = 0.015) -> None:
+        self.model = chassis_model(kind)
+        self.limits = limits or PlanLimits()
+        self.n = intervals
+        self.n_obstacles = n_obstacles
+        self.cap_s = cap_s
+        geom = self.model.geom
+        self.length, self.width = geom.length_m, geom.width_m
+        self.clearance = clearance
+        self._build()
+        self._last: dict[str, np.ndarray] | None = None
+
+    def _build(self) -> None:
+        m, n = self.model, self.n
+        nx, nu = m.nx, m.nu
+        X = ca.SX.sym("X", nx, n + 1)  # noqa: N806 - matrix names
+        U = ca.SX.sym("U", nu, n)  # noqa: N806
+        T = ca.SX.sym("T")  # noqa: N806
+        p = ca.SX.sym("p", 6 + 5 * self.n_obstacles)
+        xs = ca.SX.sym("xs", nx)
+        us = ca.SX.sym("us", nu)
+        f = ca.Function("f", [xs, us], [m.dynamics(xs, us)])
+        h = T / n
+        g, lbg, ubg = [], [], []
+        g.append(X[:3, 0] - p[0:3])
+        g.append(X[3:, 0])
+        g.append(X[:3, n] - p[3:6])
+        g.append(X[3:, n])
+        for k in range(n):
+            xk, uk = X[:, k], U[:, k]
+            k1 = f(xk, uk)
+            k2 = f(xk + h / 2 * k1, uk)
+            k3 = f(xk + h / 2 * k2, uk)
+            k4 = f(xk + h * k3, uk)
+            g.append(X[:, k + 1] - (xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
+        n_eq = sum(int(e.shape[0]) for e in g)
+        lbg += [0.0] * n_eq
+        ubg += [0.0] * n_eq
+        ref = -m.ref_offset  # body points are given relative to the chassis centre
+        pw = SUPERELLIPSE_POWER
+        hl, hw, cl = self.length / 2, self.width / 2, self.clearance
+        body_pts = [(hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw), (0.0, hw), (0.0, -hw)]
+        for k in range(n + 1):
+            th = X[2, k]
+            c, s = ca.cos(th), ca.sin(th)
+            bx = X[0, k] + ref * c
+            by = X[1, k] + ref * s
+            for j in range(self.n_obstacles):
+                o = p[6 + 5 * j: 11 + 5 * j]
+                co, so = ca.cos(o[4]), ca.sin(o[4])
+                # The car's corners and edge midpoints stay outside the obstacle (grown by the clearance)...
+                for px, py in body_pts:
+                    wx = bx + c * px - s * py - o[0]
+                    wy = by + s * px + c * py - o[1]
+                    lx, ly = co * wx + so * wy, -so * wx + co * wy
+                    g.append(((lx / (o[2] + cl)) ** pw + (ly / (o[3] + cl)) ** pw) ** (1.0 / pw))
+                    lbg.append(1.0)
+                    ubg.append(math.inf)
+                # ...and the obstacle's corners stay outside the car.
+                for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+                    wx = o[0] + co * sx * o[2] - so * sy * o[3] - bx
+                    wy = o[1] + so * sx * o[2] + co * sy * o[3] - by
+                    lx, ly = c * wx + s * wy, -s * wx + c * wy
+                    g.append(((lx / (hl + cl)) ** pw + (ly / (hw + cl)) ** pw) ** (1.0 / pw))
+                    lbg.append(1.0)
+                    ubg.append(math.inf)
+        lim = self.limits
+        u_scale = ca.DM(m.bounds(lim)[3])
+        effort = ca.sumsqr(U / ca.repmat(u_scale, 1, n)) * h
+        smooth = ca.sumsqr((U[:, 1:] - U[:, :-1]) / ca.repmat(u_scale, 1, n - 1))
+        cost = T + 0.5 * effort + 0.05 * smooth
+        w = ca.vertcat(ca.vec(X), ca.vec(U), T)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
+                "ipopt.max_wall_time": self.cap_s, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4}
+        nlp = {"x": w, "f": cost, "g": ca.vertcat(*g), "p": p}
+        self._solver = ca.nlpsol("parking", "ipopt", nlp, opts)
+        warm_opts = dict(opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5,
+                                  "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
+                                  "ipopt.warm_start_slack_bound_push": 1e-6})
+        self._warm_solver = ca.nlpsol("parking_warm", "ipopt", nlp, warm_opts)
+        self._lbg, self._ubg = lbg, ubg
+        xlo, xhi, ulo, uhi = m.bounds(lim)
+        self._lbw = np.concatenate([np.tile(xlo, n + 1), np.tile(ulo, n), [1.0]])
+        self._ubw = np.concatenate([np.tile(xhi, n + 1), np.tile(uhi, n), [60.0]])
+
+    def _ref_pose(self, centre: Pose) -> Pose:
+        off = self.model.ref_offset
+        return centre[0] + off * math.cos(centre[2]), centre[1] + off * math.sin(centre[2]), centre[2]
+
+    def _guess(self, start: Pose, goal: Pose, via: list[Pose]) -> np.ndarray:
+        """A piecewise-straight path through ``via`` at a gentle speed, with consistent velocity states."""
+        m, n = self.model, self.n
+        pts = [start, *via, goal]
+        seg = [math.hypot(b[0] - a[0], b[1] - a[1]) + 0.1 * abs(wrap(b[2] - a[2]))
+               for a, b in zip(pts, pts[1:], strict=False)]
+        total = sum(seg) or 1e-3
+        cum = np.concatenate([[0.0], np.cumsum(seg)]) / total
+        s = np.linspace(0.0, 1.0, n + 1)
+        yaw = np.unwrap([p[2] for p in pts])
+        X = np.zeros((m.nx, n + 1))  # noqa: N806
+        X[0] = np.interp(s, cum, [p[0] for p in pts])
+        X[1] = np.interp(s, cum, [p[1] for p in pts])
+        X[2] = np.interp(s, cum, yaw)
+        t_total = total / (0.5 * self.limits.max_speed) + 2.0
+        dt = t_total / n
+        vx_w = np.gradient(X[0], dt)
+        vy_w = np.gradient(X[1], dt)
+        w = np.gradient(X[2], dt)
+        c, sn = np.cos(X[2]), np.sin(X[2])
+        v_body = c * vx_w + sn * vy_w
+        lo, hi, _, _ = m.bounds(self.limits)
+        if m.kind == "mecanum":
+            X[3], X[4], X[5] = v_body, -sn * vx_w + c * vy_w, w
+        elif m.kind == "tank":
+            X[3], X[4] = v_body, w
+        else:
+            X[3] = v_body
+            X[4] = np.arctan2(m.geom.wheelbase_m * w, np.where(np.abs(v_body) > 1e-3, v_body, 1e-3))
+        X[3:, 0] = 0.0
+        X[3:, -1] = 0.0
+        X[3:] = np.clip(X[3:], np.array(lo[3:])[:, None], np.array(hi[3:])[:, None])
+        U = np.zeros((m.nu, n))  # noqa: N806
+        return np.concatenate([X.T.ravel(), U.T.ravel(), [t_total]])
+
+    def check_request(self, start: Pose, goal: Pose, obstacles: list[Rect]) -> None:
+        """Raises PlanningError(bad_request) for a start inside an obstacle or a goal that does not fit."""
+        if len(obstacles) != self.n_obstacles:
+            raise PlanningError("bad_request", f"expected {self.n_obstacles} obstacles, got {len(obstacles)}")
+        body_s = footprint(start, self.length, self.width)
+        body_g = footprint(goal, self.length, self.width)
+        for o in obstacles:
+            if overlap(body_s, o):
+                raise PlanningError("bad_request", "the start pose is inside an obstacle")
+        for o in obstacles:
+            if overlap(body_g, o, margin=0.005):
+                raise PlanningError("bad_request", "the slot is too small for the car: the goal pose touches "
+                                                   "an obstacle")
+
+    def plan(self, start: Pose, goal: Pose, obstacles: list[Rect], warm: bool = True,
+             via: list[Pose] | None = None) -> PlanResult:
+        """Plans from ``start`` to ``goal`` (chassis-centre poses, plan frame).
+
+        Args:
+            warm: start from the previous solution when there is one (re-planning).
+            via: poses for the scripted initial guess of the second attempt (e.g. beside the slot).
+
+        Raises:
+            PlanningError: bad_request, infeasible or timed_out.
+        """
+        self.check_request(start, goal, obstacles)
+        s_ref, g_ref = self._ref_pose(start), self._ref_pose(goal)
+        g_ref = (g_ref[0], g_ref[1], s_ref[2] + wrap(g_ref[2] - s_ref[2]))
+        p = np.concatenate([s_ref, g_ref, np.concatenate([o.as_params() for o in obstacles]) if obstacles else []])
+        attempts = []
+        if warm and self._last is not None:
+            attempts.append(("warm", self._last["x"], self._last["lam_g"], self._last["lam_x"]))
+        if via:
+            attempts.append(("scripted", self._guess(s_ref, g_ref, [self._ref_pose(v) for v in via]), None, None))
+        attempts.append(("straight", self._guess(s_ref, g_ref, []), None, None))
+        started = time.perf_counter()
+        last_status = ""
+        for i, (name, x0, lam_g, lam_x) in enumerate(attempts):
+            if time.perf_counter() - started > 2 * self.cap_s:
+                break
+            kwargs = {"x0": x0, "p": p, "lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
+            solver = self._solver
+            if lam_g is not None:
+                kwargs.update(lam_g0=lam_g, lam_x0=lam_x)
+                solver = self._warm_solver
+            sol = solver(**kwargs)
+            stats = solver.stats()
+            last_status = stats.get("return_status", "")
+            if stats.get("success") or last_status == "Solved_To_Acceptable_Level":
+                w = np.asarray(sol["x"]).ravel()
+                self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(),
+                              "lam_x": np.asarray(sol["lam_x"]).ravel()}
+                traj = self._unpack(w)
+                return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
+                                  name == "warm", i + 1)
+        reason = "timed_out" if "Time" in last_status or "Wall" in last_status else "infeasible"
+        raise PlanningError(reason, f"no parking plan found ({last_status or 'no attempt'}) after "
+                                    f"{(time.perf_counter() - started) * 1e3:.0f} ms")
+
+    def _unpack(self, w: np.ndarray) -> Trajectory:
+        m, n = self.model, self.n
+        X = w[: m.nx * (n + 1)].reshape(n + 1, m.nx)  # noqa: N806
+        U = w[m.nx * (n + 1): m.nx * (n + 1) + m.nu * n].reshape(n, m.nu)  # noqa: N806
+        T = float(w[-1])  # noqa: N806
+        return Trajectory(m, np.linspace(0.0, T, n + 1), X, U)
