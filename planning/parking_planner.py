@@ -18,7 +18,9 @@ import numpy as np
 from roverbt.planning.geometry import Pose, Rect, footprint, overlap, wrap
 from roverbt.planning.models import ChassisModel, PlanLimits, chassis_model
 
-SUPERELLIPSE_POWER = 6  # a rectangle's inside is (|dx/a|^p + |dy/b|^p)^(1/p) < 1, a little rounded at the corners
+SUPERELLIPSE_POWER = 6
+# A rectangle is kept clear as the superellipse (|dx/a|^p + |dy/b|^p)^(1/p) >= 1 through its edge
+# midpoints, grown by the clearance; its corners are rounded by up to 11 % of the half sizes.
 
 
 class PlanningError(RuntimeError):
@@ -78,16 +80,18 @@ class ParkingPlanner:
         kind: chassis type.
         n_obstacles: how many obstacle rectangles each request carries (fixed per NLP).
         limits: speed, acceleration and steering-rate limits.
-        intervals: shooting intervals.
+        intervals: shooting intervals (default: 40 for Ackermann, 30 otherwise).
         cap_s: wall-time cap of one IPOPT solve.
         clearance: extra distance kept from obstacles, m.
     """
 
-    def __init__(self, kind: str, n_obstacles: int, limits: PlanLimits | None = None, intervals: int = 30,
-                 cap_s: float = 0.5, clearance: float = 0.015) -> None:
+    def __init__(self, kind: str, n_obstacles: int, limits: PlanLimits | None = None, intervals: int | None = None,
+                 cap_s: float = 0.5, clearance: float = 0.025) -> None:
         self.model = chassis_model(kind)
         self.limits = limits or PlanLimits()
-        self.n = intervals
+        # Ackermann manoeuvres are longer (a reversing leg): more intervals keep the corners from
+        # cutting obstacles between nodes.
+        self.n = intervals or (40 if kind == "ackermann" else 30)
         self.n_obstacles = n_obstacles
         self.cap_s = cap_s
         geom = self.model.geom
@@ -102,7 +106,7 @@ class ParkingPlanner:
         X = ca.SX.sym("X", nx, n + 1)  # noqa: N806 - matrix names
         U = ca.SX.sym("U", nu, n)  # noqa: N806
         T = ca.SX.sym("T")  # noqa: N806
-        p = ca.SX.sym("p", 6 + 5 * self.n_obstacles)
+        p = ca.SX.sym("p", 7 + 5 * self.n_obstacles)  # start, goal, clearance, obstacles
         xs = ca.SX.sym("xs", nx)
         us = ca.SX.sym("us", nu)
         f = ca.Function("f", [xs, us], [m.dynamics(xs, us)])
@@ -124,7 +128,7 @@ class ParkingPlanner:
         ubg += [0.0] * n_eq
         ref = -m.ref_offset  # body points are given relative to the chassis centre
         pw = SUPERELLIPSE_POWER
-        hl, hw, cl = self.length / 2, self.width / 2, self.clearance
+        hl, hw, cl = self.length / 2, self.width / 2, p[6]
         body_pts = [(hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw), (0.0, hw), (0.0, -hw)]
         for k in range(n + 1):
             th = X[2, k]
@@ -132,7 +136,7 @@ class ParkingPlanner:
             bx = X[0, k] + ref * c
             by = X[1, k] + ref * s
             for j in range(self.n_obstacles):
-                o = p[6 + 5 * j: 11 + 5 * j]
+                o = p[7 + 5 * j: 12 + 5 * j]
                 co, so = ca.cos(o[4]), ca.sin(o[4])
                 # The car's corners and edge midpoints stay outside the obstacle (grown by the clearance)...
                 for px, py in body_pts:
@@ -218,9 +222,9 @@ class ParkingPlanner:
             if overlap(body_s, o):
                 raise PlanningError("bad_request", "the start pose is inside an obstacle")
         for o in obstacles:
-            if overlap(body_g, o, margin=0.005):
-                raise PlanningError("bad_request", "the slot is too small for the car: the goal pose touches "
-                                                   "an obstacle")
+            if overlap(body_g, o, margin=self.clearance):
+                raise PlanningError("bad_request", f"the slot is too small for the car: parked there it would "
+                                                   f"come within {self.clearance * 100:.1f} cm of an obstacle")
 
     def plan(self, start: Pose, goal: Pose, obstacles: list[Rect], warm: bool = True,
              via: list[Pose] | None = None) -> PlanResult:
@@ -236,7 +240,7 @@ class ParkingPlanner:
         self.check_request(start, goal, obstacles)
         s_ref, g_ref = self._ref_pose(start), self._ref_pose(goal)
         g_ref = (g_ref[0], g_ref[1], s_ref[2] + wrap(g_ref[2] - s_ref[2]))
-        p = np.concatenate([s_ref, g_ref, np.concatenate([o.as_params() for o in obstacles]) if obstacles else []])
+        obstacle_params = np.concatenate([o.as_params() for o in obstacles]) if obstacles else np.zeros(0)
         attempts = []
         if warm and self._last is not None:
             attempts.append(("warm", self._last["x"], self._last["lam_g"], self._last["lam_x"]))
@@ -245,9 +249,12 @@ class ParkingPlanner:
         attempts.append(("straight", self._guess(s_ref, g_ref, []), None, None))
         started = time.perf_counter()
         last_status = ""
-        for i, (name, x0, lam_g, lam_x) in enumerate(attempts):
-            if time.perf_counter() - started > 2 * self.cap_s:
-                break
+        clearance = self.clearance
+        tries = 0
+        while attempts and time.perf_counter() - started < 3 * self.cap_s:
+            name, x0, lam_g, lam_x = attempts.pop(0)
+            tries += 1
+            p = np.concatenate([s_ref, g_ref, [clearance], obstacle_params])
             kwargs = {"x0": x0, "p": p, "lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
             solver = self._solver
             if lam_g is not None:
@@ -256,13 +263,20 @@ class ParkingPlanner:
             sol = solver(**kwargs)
             stats = solver.stats()
             last_status = stats.get("return_status", "")
-            if stats.get("success") or last_status == "Solved_To_Acceptable_Level":
-                w = np.asarray(sol["x"]).ravel()
-                self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(),
-                              "lam_x": np.asarray(sol["lam_x"]).ravel()}
-                traj = self._unpack(w)
-                return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
-                                  name == "warm", i + 1)
+            if not (stats.get("success") or last_status == "Solved_To_Acceptable_Level"):
+                continue
+            w = np.asarray(sol["x"]).ravel()
+            traj = self._unpack(w)
+            if first_contact(traj, obstacles, self.length, self.width) is not None:
+                # The smooth obstacle shapes are rounded at the corners: keep more distance and re-solve
+                # from this solution.
+                clearance += 0.015
+                last_status = "contact between nodes"
+                attempts.insert(0, ("clearer", w, np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel()))
+                continue
+            self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel()}
+            return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
+                              name == "warm", tries)
         reason = "timed_out" if "Time" in last_status or "Wall" in last_status else "infeasible"
         raise PlanningError(reason, f"no parking plan found ({last_status or 'no attempt'}) after "
                                     f"{(time.perf_counter() - started) * 1e3:.0f} ms")
@@ -273,3 +287,13 @@ class ParkingPlanner:
         U = w[m.nx * (n + 1): m.nx * (n + 1) + m.nu * n].reshape(n, m.nu)  # noqa: N806
         T = float(w[-1])  # noqa: N806
         return Trajectory(m, np.linspace(0.0, T, n + 1), X, U)
+
+
+def first_contact(traj: Trajectory, obstacles: list[Rect], length: float, width: float,
+                  step_s: float = 0.05) -> float | None:
+    """Time of the first contact of the car's exact footprint with an obstacle along ``traj``, or None."""
+    for t in np.arange(0.0, traj.duration + step_s, step_s):
+        body = footprint(traj.centre_pose(traj.state_at(float(t))), length, width)
+        if any(overlap(body, o) for o in obstacles):
+            return float(t)
+    return None

@@ -1,0 +1,68 @@
+"""Parking planner solve times: cold and warm-started, per chassis and slot type, with iteration counts.
+
+Cold: a fresh solve from a random start (+-20 cm along, +-10 cm across, +-8 deg). Warm: a re-plan
+from a point 1 s into the previous plan, nudged by 2 cm, starting from the previous solution (what
+the executor does when the tracking error grows).
+
+    python benchmarks/parking.py [--starts N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import table  # noqa: E402
+
+from roverbt.planning.parking_planner import ParkingPlanner, PlanningError  # noqa: E402
+from roverbt.planning.parking_scenes import SLOT_KINDS, default_scene  # noqa: E402
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--starts", type=int, default=20)
+    parser.add_argument("--cap", type=float, default=1.0, help="wall-time cap of one IPOPT solve, s")
+    args = parser.parse_args()
+    rows = []
+    rng = np.random.default_rng(0)
+    for kind in ("mecanum", "ackermann", "tank"):
+        for slot in SLOT_KINDS:
+            scene = default_scene(slot)
+            pl = ParkingPlanner(kind, len(scene.obstacles), cap_s=args.cap)
+            cold, cold_it, warm, warm_it, fails = [], [], [], [], 0
+            for _ in range(args.starts):
+                start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
+                         scene.start[2] + math.radians(rng.uniform(-8, 8)))
+                try:
+                    r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
+                except PlanningError:
+                    fails += 1
+                    continue
+                cold.append(r.solve_ms)
+                cold_it.append(r.iterations)
+                x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
+                try:
+                    w = pl.plan((x + 0.02, y - 0.02, th), scene.goal, list(scene.obstacles), warm=True,
+                                via=list(scene.via))
+                except PlanningError:
+                    fails += 1
+                    continue
+                warm.append(w.solve_ms)
+                warm_it.append(w.iterations)
+            c, wm = np.array(cold or [math.nan]), np.array(warm or [math.nan])
+            rows.append((kind, slot, float(np.median(c)), float(np.percentile(c, 95)), float(c.max()),
+                         int(np.median(cold_it or [0])), float(np.median(wm)), float(np.percentile(wm, 95)),
+                         float(wm.max()), int(np.median(warm_it or [0])), fails))
+    print(f"parking planner, {args.starts} random starts per row, solve cap {args.cap:.1f} s (x3 attempts at most)")
+    print(table(rows, ("chassis", "slot", "cold med ms", "cold p95", "cold max", "cold it", "warm med ms",
+                       "warm p95", "warm max", "warm it", "failures")))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,76 @@
+"""Parking scenes in the slot's own frame: the goal pose, the obstacles around it, a nominal start.
+
+The slot frame has its origin at the slot centre and x along the road's direction of travel; +y
+points back towards the lane the car arrives in. A parallel bay is entered with the car's heading
+along x; a perpendicular slot is entered nose first, heading -y.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from roverbt.planning.geometry import Pose, Rect
+
+SLOT_KINDS = ("parallel", "perpendicular")
+
+
+@dataclass(frozen=True)
+class ParkingScene:
+    """What the planner needs for one slot.
+
+    Attributes:
+        kind: ``parallel`` or ``perpendicular``.
+        goal: chassis-centre target pose in the slot frame.
+        obstacles: parked cars and walls, slot frame.
+        start: the nominal start pose: the centre of the arrival lane, before the slot.
+        via: a pose for the planner's scripted initial guess.
+    """
+
+    kind: str
+    goal: Pose
+    obstacles: tuple[Rect, ...]
+    start: Pose
+    via: tuple[Pose, ...]
+
+
+def parking_scene(kind: str, slot_length: float, slot_width: float, lane_offset: float,
+                  car_length: float = 0.32, car_width: float = 0.26, gap: float = 0.02,
+                  wall: float = 0.05) -> ParkingScene:
+    """Builds a scene.
+
+    Args:
+        kind: ``parallel`` (a bay along the kerb with parked cars ahead and behind and the kerb
+            wall beside it) or ``perpendicular`` (a slot with parked cars left and right and a wall
+            at its end).
+        slot_length: along the car's parked heading, m.
+        slot_width: across it, m.
+        lane_offset: distance from the slot centre to the arrival lane's centre line, m.
+        car_length, car_width: size of the parked cars (and of ours).
+        gap: distance between a slot's end line and the parked car beyond it.
+        wall: thickness of walls.
+
+    Raises:
+        ValueError: for an unknown kind.
+    """
+    hl, hw = car_length / 2, car_width / 2
+    if kind == "parallel":
+        ahead = slot_length / 2 + gap + hl
+        obstacles = (Rect(-ahead, 0.0, hl, hw), Rect(ahead, 0.0, hl, hw),
+                     Rect(0.0, -(slot_width / 2 + wall / 2), slot_length / 2 + car_length + gap, wall / 2))
+        return ParkingScene(kind, (0.0, 0.0, 0.0), obstacles, (-1.2, lane_offset, 0.0),
+                            ((slot_length / 2 + 0.1, min(lane_offset, slot_width), 0.0),))
+    if kind == "perpendicular":
+        beside = slot_width + gap
+        obstacles = (Rect(-beside, 0.0, hl, hw, -math.pi / 2), Rect(beside, 0.0, hl, hw, -math.pi / 2),
+                     Rect(0.0, -(slot_length / 2 + wall / 2), 1.5 * slot_width + car_width, wall / 2))
+        return ParkingScene(kind, (0.0, 0.0, -math.pi / 2), obstacles, (-1.0, lane_offset, 0.0),
+                            ((0.35, lane_offset - 0.13, -0.6),))
+    raise ValueError(f"unknown slot kind {kind!r}; choose one of {', '.join(SLOT_KINDS)}")
+
+
+def default_scene(kind: str) -> ParkingScene:
+    """The scenes of the default world: a 0.80 x 0.32 m bay one lane over, a 0.42 x 0.34 m slot beyond it."""
+    if kind == "parallel":
+        return parking_scene("parallel", 0.80, 0.32, 0.36)
+    return parking_scene("perpendicular", 0.42, 0.34, 0.78)

@@ -1,0 +1,111 @@
+"""The CasADi parking planner and the trajectory-tracking laws (planning building blocks of the parking mode)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from roverbt.actions.trajectory_tracking import track
+from roverbt.hardware.sim.kinematics import Vehicle
+from roverbt.planning.geometry import Rect, footprint, overlap, relative
+from roverbt.planning.parking_planner import ParkingPlanner, PlanningError, first_contact
+from roverbt.planning.parking_scenes import default_scene, parking_scene
+
+CASES = [("mecanum", "parallel"), ("mecanum", "perpendicular"), ("tank", "perpendicular"),
+         ("ackermann", "perpendicular")]
+_PLANNERS: dict[tuple[str, int], ParkingPlanner] = {}
+
+
+def planner(kind: str, n_obstacles: int = 3) -> ParkingPlanner:
+    key = (kind, n_obstacles)
+    if key not in _PLANNERS:  # building the NLP takes a second or two: share it across tests
+        _PLANNERS[key] = ParkingPlanner(kind, n_obstacles, cap_s=1.0)
+    return _PLANNERS[key]
+
+
+@pytest.mark.parametrize("kind, slot", CASES)
+def test_plan_reaches_the_slot_without_contact(kind, slot):
+    scene = default_scene(slot)
+    pl = planner(kind)
+    result = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
+    traj = result.trajectory
+    end = relative(scene.goal, traj.centre_pose(traj.states[-1]))
+    assert math.hypot(end[0], end[1]) < 1e-3 and abs(end[2]) < 1e-3
+    assert np.abs(traj.states[-1, 3:]).max() < 1e-6, "ends at rest"
+    assert first_contact(traj, list(scene.obstacles), pl.length, pl.width, step_s=0.02) is None
+    lo, hi, _, _ = pl.model.bounds(pl.limits)
+    assert (traj.states[:, 3:] <= np.array(hi[3:]) + 1e-6).all()
+    assert (traj.states[:, 3:] >= np.array(lo[3:]) - 1e-6).all()
+
+
+@pytest.mark.parametrize("kind, slot", CASES)
+def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
+    scene = default_scene(slot)
+    rng = np.random.default_rng(4)
+    start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
+             scene.start[2] + math.radians(rng.uniform(-8, 8)))
+    traj = planner(kind).plan(start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via)).trajectory
+    car = Vehicle(kind, *start)  # with actuation lag and acceleration limits
+    dt, t = 1 / 30, 0.0
+    while t < traj.duration + 2.0:
+        car.step(track(traj, t, car.pose), dt)
+        t += dt
+        body = footprint(car.pose, car.geom.length_m, car.geom.width_m)
+        assert not any(overlap(body, o) for o in scene.obstacles), f"contact at t={t:.2f}"
+    err = relative(scene.goal, car.pose)
+    assert math.hypot(err[0], err[1]) <= 0.03
+    assert abs(math.degrees(err[2])) <= 3.0
+
+
+def test_ackermann_parallel_plan_reverses_in():
+    scene = default_scene("parallel")
+    traj = planner("ackermann").plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
+                                     via=list(scene.via)).trajectory
+    assert traj.reverses
+    steer = traj.states[:, 4]
+    assert np.abs(steer).max() <= math.radians(37.0)
+
+
+def test_warm_replan_starts_from_the_previous_solution():
+    scene = default_scene("perpendicular")
+    pl = planner("mecanum")
+    cold = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
+    nudged = (scene.start[0] + 0.02, scene.start[1] - 0.01, scene.start[2])
+    warm = pl.plan(nudged, scene.goal, list(scene.obstacles), warm=True, via=list(scene.via))
+    assert warm.warm and warm.iterations < cold.iterations
+
+
+def test_start_inside_an_obstacle_is_refused():
+    scene = default_scene("parallel")
+    inside = (scene.obstacles[0].cx, scene.obstacles[0].cy, 0.0)
+    with pytest.raises(PlanningError, match="start pose is inside an obstacle") as info:
+        planner("mecanum").plan(inside, scene.goal, list(scene.obstacles))
+    assert info.value.reason == "bad_request"
+
+
+def test_slot_too_small_is_refused():
+    small = parking_scene("parallel", 0.30, 0.32, 0.36)  # shorter than the car
+    with pytest.raises(PlanningError, match="too small") as info:
+        planner("tank").plan(small.start, small.goal, list(small.obstacles))
+    assert info.value.reason == "bad_request"
+
+
+def test_unreachable_slot_fails_within_the_cap():
+    # The goal sits in a closed box: no path exists.
+    walls = [Rect(0.0, 0.30, 0.40, 0.03), Rect(0.0, -0.30, 0.40, 0.03), Rect(0.37, 0.0, 0.03, 0.30)]
+    boxed = walls + [Rect(-0.37, 0.0, 0.03, 0.30)]
+    pl = planner("mecanum", n_obstacles=4)
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(PlanningError) as info:
+        pl.plan((-1.0, 0.0, 0.0), (0.0, 0.0, 0.0), boxed, warm=False)
+    assert info.value.reason in ("infeasible", "timed_out")
+    assert time.perf_counter() - t0 < 3 * pl.cap_s + 1.5, "never an unbounded solve"
+
+
+def test_wrong_obstacle_count_is_a_bad_request():
+    with pytest.raises(PlanningError, match="expected 3 obstacles"):
+        planner("mecanum").plan((0, 0, 0), (1, 0, 0), [])
