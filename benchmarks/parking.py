@@ -19,8 +19,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import table  # noqa: E402
 
-from roverbt.planning.parking_planner import ParkingPlanner, PlanningError  # noqa: E402
-from roverbt.planning.parking_scenes import SLOT_KINDS, default_scene  # noqa: E402
+from roverbt.planning.parking_planner import PlanningError  # noqa: E402
+from roverbt.planning.parking_scenes import SLOT_KINDS, default_scene, planner_for  # noqa: E402
 
 
 def main() -> int:
@@ -33,13 +33,13 @@ def main() -> int:
     for kind in ("mecanum", "ackermann", "tank"):
         for slot in SLOT_KINDS:
             scene = default_scene(slot)
-            pl = ParkingPlanner(kind, len(scene.obstacles), cap_s=args.cap)
+            pl = planner_for(kind, scene, cap_s=args.cap)
             cold, cold_it, warm, warm_it, fails = [], [], [], [], 0
             for _ in range(args.starts):
                 start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
                          scene.start[2] + math.radians(rng.uniform(-8, 8)))
                 try:
-                    r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
+                    r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind))
                 except PlanningError:
                     fails += 1
                     continue
@@ -48,7 +48,7 @@ def main() -> int:
                 x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
                 try:
                     w = pl.plan((x + 0.02, y - 0.02, th), scene.goal, list(scene.obstacles), warm=True,
-                                via=list(scene.via))
+                                via=scene.via_for(kind))
                 except PlanningError:
                     fails += 1
                     continue

@@ -80,23 +80,31 @@ class ParkingPlanner:
         kind: chassis type.
         n_obstacles: how many obstacle rectangles each request carries (fixed per NLP).
         limits: speed, acceleration and steering-rate limits.
-        intervals: shooting intervals (default: 40 for Ackermann, 30 otherwise).
+        intervals: shooting intervals (default: 24 for Ackermann, 20 otherwise).
         cap_s: wall-time cap of one IPOPT solve.
         clearance: extra distance kept from obstacles, m.
+        phases: driving direction of each phase of the manoeuvre, ``forward``, ``reverse`` or ``any``;
+            the car stops between phases. Fixing the pattern (e.g. forward, reverse, forward for an
+            Ackermann car into a parallel bay) spares the solver the search for where to reverse.
     """
 
     def __init__(self, kind: str, n_obstacles: int, limits: PlanLimits | None = None, intervals: int | None = None,
-                 cap_s: float = 0.5, clearance: float = 0.025) -> None:
+                 cap_s: float = 0.5, clearance: float = 0.025, phases: tuple[str, ...] = ("any",)) -> None:
         self.model = chassis_model(kind)
         self.limits = limits or PlanLimits()
         # Ackermann manoeuvres are longer (a reversing leg): more intervals keep the corners from
         # cutting obstacles between nodes.
-        self.n = intervals or (40 if kind == "ackermann" else 30)
+        self.n = intervals or (24 if kind == "ackermann" else 20)
         self.n_obstacles = n_obstacles
         self.cap_s = cap_s
         geom = self.model.geom
         self.length, self.width = geom.length_m, geom.width_m
         self.clearance = clearance
+        self.phases = phases
+        if any(ph not in ("forward", "reverse", "any") for ph in phases):
+            raise ValueError(f"phases must be forward, reverse or any, not {phases}")
+        self.n = max(self.n, 10 * len(phases))
+        self.n -= self.n % len(phases)
         self._build()
         self._last: dict[str, np.ndarray] | None = None
 
@@ -105,18 +113,20 @@ class ParkingPlanner:
         nx, nu = m.nx, m.nu
         X = ca.SX.sym("X", nx, n + 1)  # noqa: N806 - matrix names
         U = ca.SX.sym("U", nu, n)  # noqa: N806
-        T = ca.SX.sym("T")  # noqa: N806
+        n_ph = len(self.phases)
+        per = n // n_ph
+        T = ca.SX.sym("T", n_ph)  # noqa: N806 - one duration per phase
         p = ca.SX.sym("p", 7 + 5 * self.n_obstacles)  # start, goal, clearance, obstacles
         xs = ca.SX.sym("xs", nx)
         us = ca.SX.sym("us", nu)
         f = ca.Function("f", [xs, us], [m.dynamics(xs, us)])
-        h = T / n
         g, lbg, ubg = [], [], []
         g.append(X[:3, 0] - p[0:3])
         g.append(X[3:, 0])
         g.append(X[:3, n] - p[3:6])
         g.append(X[3:, n])
         for k in range(n):
+            h = T[k // per] / per
             xk, uk = X[:, k], U[:, k]
             k1 = f(xk, uk)
             k2 = f(xk + h / 2 * k1, uk)
@@ -129,7 +139,7 @@ class ParkingPlanner:
         ref = -m.ref_offset  # body points are given relative to the chassis centre
         pw = SUPERELLIPSE_POWER
         hl, hw, cl = self.length / 2, self.width / 2, p[6]
-        body_pts = [(hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw), (0.0, hw), (0.0, -hw)]
+        body_pts = [(hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw)]
         for k in range(n + 1):
             th = X[2, k]
             c, s = ca.cos(th), ca.sin(th)
@@ -156,12 +166,13 @@ class ParkingPlanner:
                     ubg.append(math.inf)
         lim = self.limits
         u_scale = ca.DM(m.bounds(lim)[3])
-        effort = ca.sumsqr(U / ca.repmat(u_scale, 1, n)) * h
+        effort = sum(ca.sumsqr(U[:, k] / u_scale) * T[k // per] / per for k in range(n))
         smooth = ca.sumsqr((U[:, 1:] - U[:, :-1]) / ca.repmat(u_scale, 1, n - 1))
-        cost = T + 0.5 * effort + 0.05 * smooth
+        cost = ca.sum1(T) + 0.5 * effort + 0.05 * smooth
         w = ca.vertcat(ca.vec(X), ca.vec(U), T)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
-                "ipopt.max_wall_time": self.cap_s, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4}
+                "ipopt.max_wall_time": self.cap_s, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
+                "ipopt.mu_strategy": "adaptive"}
         nlp = {"x": w, "f": cost, "g": ca.vertcat(*g), "p": p}
         self._solver = ca.nlpsol("parking", "ipopt", nlp, opts)
         warm_opts = dict(opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5,
@@ -170,8 +181,17 @@ class ParkingPlanner:
         self._warm_solver = ca.nlpsol("parking_warm", "ipopt", nlp, warm_opts)
         self._lbg, self._ubg = lbg, ubg
         xlo, xhi, ulo, uhi = m.bounds(lim)
-        self._lbw = np.concatenate([np.tile(xlo, n + 1), np.tile(ulo, n), [1.0]])
-        self._ubw = np.concatenate([np.tile(xhi, n + 1), np.tile(uhi, n), [60.0]])
+        xl, xu = np.tile(xlo, (n + 1, 1)), np.tile(xhi, (n + 1, 1))
+        if m.kind != "mecanum":  # the speed state is x[3]; a phase's direction bounds it at its nodes
+            for j, ph in enumerate(self.phases):
+                nodes = slice(j * per, (j + 1) * per + 1)
+                if ph == "forward":
+                    xl[nodes, 3] = 0.0
+                elif ph == "reverse":
+                    xu[nodes, 3] = 0.0
+        t_lo = 1.0 if n_ph == 1 else 0.3
+        self._lbw = np.concatenate([xl.ravel(), np.tile(ulo, n), [t_lo] * n_ph])
+        self._ubw = np.concatenate([xu.ravel(), np.tile(uhi, n), [60.0] * n_ph])
 
     def _ref_pose(self, centre: Pose) -> Pose:
         off = self.model.ref_offset
@@ -185,7 +205,13 @@ class ParkingPlanner:
                for a, b in zip(pts, pts[1:], strict=False)]
         total = sum(seg) or 1e-3
         cum = np.concatenate([[0.0], np.cumsum(seg)]) / total
-        s = np.linspace(0.0, 1.0, n + 1)
+        n_ph = len(self.phases)
+        if len(pts) - 1 == n_ph:
+            # One guess segment per phase: each phase's nodes cover its own segment.
+            per = n // n_ph
+            s = np.concatenate([np.linspace(cum[j], cum[j + 1], per + 1)[(1 if j else 0):] for j in range(n_ph)])
+        else:
+            s = np.linspace(0.0, 1.0, n + 1)
         yaw = np.unwrap([p[2] for p in pts])
         X = np.zeros((m.nx, n + 1))  # noqa: N806
         X[0] = np.interp(s, cum, [p[0] for p in pts])
@@ -210,7 +236,7 @@ class ParkingPlanner:
         X[3:, -1] = 0.0
         X[3:] = np.clip(X[3:], np.array(lo[3:])[:, None], np.array(hi[3:])[:, None])
         U = np.zeros((m.nu, n))  # noqa: N806
-        return np.concatenate([X.T.ravel(), U.T.ravel(), [t_total]])
+        return np.concatenate([X.T.ravel(), U.T.ravel(), [t_total / len(self.phases)] * len(self.phases)])
 
     def check_request(self, start: Pose, goal: Pose, obstacles: list[Rect]) -> None:
         """Raises PlanningError(bad_request) for a start inside an obstacle or a goal that does not fit."""
@@ -285,8 +311,10 @@ class ParkingPlanner:
         m, n = self.model, self.n
         X = w[: m.nx * (n + 1)].reshape(n + 1, m.nx)  # noqa: N806
         U = w[m.nx * (n + 1): m.nx * (n + 1) + m.nu * n].reshape(n, m.nu)  # noqa: N806
-        T = float(w[-1])  # noqa: N806
-        return Trajectory(m, np.linspace(0.0, T, n + 1), X, U)
+        durations = w[-len(self.phases):]
+        per = n // len(self.phases)
+        steps = np.repeat(durations / per, per)
+        return Trajectory(m, np.concatenate([[0.0], np.cumsum(steps)]), X, U)
 
 
 def first_contact(traj: Trajectory, obstacles: list[Rect], length: float, width: float,

@@ -24,7 +24,9 @@ class ParkingScene:
         goal: chassis-centre target pose in the slot frame.
         obstacles: parked cars and walls, slot frame.
         start: the nominal start pose: the centre of the arrival lane, before the slot.
-        via: a pose for the planner's scripted initial guess.
+        via: poses for the planner's scripted initial guess (any chassis that may drive either way).
+        ackermann_via: the scripted guess for an Ackermann car, one pose per phase boundary.
+        ackermann_phases: the Ackermann car's direction pattern.
     """
 
     kind: str
@@ -32,6 +34,14 @@ class ParkingScene:
     obstacles: tuple[Rect, ...]
     start: Pose
     via: tuple[Pose, ...]
+    ackermann_via: tuple[Pose, ...]
+    ackermann_phases: tuple[str, ...]
+
+    def via_for(self, chassis: str) -> list[Pose]:
+        return list(self.ackermann_via if chassis == "ackermann" else self.via)
+
+    def phases_for(self, chassis: str) -> tuple[str, ...]:
+        return self.ackermann_phases if chassis == "ackermann" else ("any",)
 
 
 def parking_scene(kind: str, slot_length: float, slot_width: float, lane_offset: float,
@@ -58,14 +68,19 @@ def parking_scene(kind: str, slot_length: float, slot_width: float, lane_offset:
         ahead = slot_length / 2 + gap + hl
         obstacles = (Rect(-ahead, 0.0, hl, hw), Rect(ahead, 0.0, hl, hw),
                      Rect(0.0, -(slot_width / 2 + wall / 2), slot_length / 2 + car_length + gap, wall / 2))
+        past = (slot_length / 2 + 0.2, lane_offset - 0.03, 0.0)
+        # An Ackermann car drives past the bay, reverses in swinging its tail to the kerb, then straightens.
+        swing = (-0.05, 0.02, 0.3)
         return ParkingScene(kind, (0.0, 0.0, 0.0), obstacles, (-1.2, lane_offset, 0.0),
-                            ((slot_length / 2 + 0.1, min(lane_offset, slot_width), 0.0),))
+                            ((slot_length / 2 + 0.1, min(lane_offset, slot_width), 0.0),), (past, swing),
+                            ("forward", "reverse", "forward"))
     if kind == "perpendicular":
         beside = slot_width + gap
         obstacles = (Rect(-beside, 0.0, hl, hw, -math.pi / 2), Rect(beside, 0.0, hl, hw, -math.pi / 2),
                      Rect(0.0, -(slot_length / 2 + wall / 2), 1.5 * slot_width + car_width, wall / 2))
-        return ParkingScene(kind, (0.0, 0.0, -math.pi / 2), obstacles, (-1.0, lane_offset, 0.0),
-                            ((0.35, lane_offset - 0.13, -0.6),))
+        via = ((0.35, lane_offset - 0.13, -0.6),)
+        return ParkingScene(kind, (0.0, 0.0, -math.pi / 2), obstacles, (-1.0, lane_offset, 0.0), via, via,
+                            ("forward",))
     raise ValueError(f"unknown slot kind {kind!r}; choose one of {', '.join(SLOT_KINDS)}")
 
 
@@ -74,3 +89,10 @@ def default_scene(kind: str) -> ParkingScene:
     if kind == "parallel":
         return parking_scene("parallel", 0.80, 0.32, 0.36)
     return parking_scene("perpendicular", 0.42, 0.34, 0.78)
+
+
+def planner_for(chassis: str, scene: ParkingScene, cap_s: float = 0.5):
+    """The planner for one chassis and slot type (build it once and reuse it)."""
+    from roverbt.planning.parking_planner import ParkingPlanner
+
+    return ParkingPlanner(chassis, len(scene.obstacles), cap_s=cap_s, phases=scene.phases_for(chassis))

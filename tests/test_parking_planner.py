@@ -11,25 +11,25 @@ from roverbt.actions.trajectory_tracking import track
 from roverbt.hardware.sim.kinematics import Vehicle
 from roverbt.planning.geometry import Rect, footprint, overlap, relative
 from roverbt.planning.parking_planner import ParkingPlanner, PlanningError, first_contact
-from roverbt.planning.parking_scenes import default_scene, parking_scene
+from roverbt.planning.parking_scenes import SLOT_KINDS, default_scene, parking_scene
 
-CASES = [("mecanum", "parallel"), ("mecanum", "perpendicular"), ("tank", "perpendicular"),
-         ("ackermann", "perpendicular")]
-_PLANNERS: dict[tuple[str, int], ParkingPlanner] = {}
+CASES = [(kind, slot) for kind in ("mecanum", "tank", "ackermann") for slot in SLOT_KINDS]
+_PLANNERS: dict[tuple, ParkingPlanner] = {}
 
 
-def planner(kind: str, n_obstacles: int = 3) -> ParkingPlanner:
-    key = (kind, n_obstacles)
+def planner(kind: str, slot: str = "parallel", n_obstacles: int = 3) -> ParkingPlanner:
+    key = (kind, slot, n_obstacles)
     if key not in _PLANNERS:  # building the NLP takes a second or two: share it across tests
-        _PLANNERS[key] = ParkingPlanner(kind, n_obstacles, cap_s=1.0)
+        phases = default_scene(slot).phases_for(kind)
+        _PLANNERS[key] = ParkingPlanner(kind, n_obstacles, cap_s=1.0, phases=phases)
     return _PLANNERS[key]
 
 
 @pytest.mark.parametrize("kind, slot", CASES)
 def test_plan_reaches_the_slot_without_contact(kind, slot):
     scene = default_scene(slot)
-    pl = planner(kind)
-    result = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
+    pl = planner(kind, slot)
+    result = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind))
     traj = result.trajectory
     end = relative(scene.goal, traj.centre_pose(traj.states[-1]))
     assert math.hypot(end[0], end[1]) < 1e-3 and abs(end[2]) < 1e-3
@@ -46,7 +46,8 @@ def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
     rng = np.random.default_rng(4)
     start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
              scene.start[2] + math.radians(rng.uniform(-8, 8)))
-    traj = planner(kind).plan(start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via)).trajectory
+    traj = planner(kind, slot).plan(start, scene.goal, list(scene.obstacles), warm=False,
+                                    via=scene.via_for(kind)).trajectory
     car = Vehicle(kind, *start)  # with actuation lag and acceleration limits
     dt, t = 1 / 30, 0.0
     while t < traj.duration + 2.0:
@@ -61,8 +62,8 @@ def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
 
 def test_ackermann_parallel_plan_reverses_in():
     scene = default_scene("parallel")
-    traj = planner("ackermann").plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
-                                     via=list(scene.via)).trajectory
+    traj = planner("ackermann", "parallel").plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
+                                                 via=scene.via_for("ackermann")).trajectory
     assert traj.reverses
     steer = traj.states[:, 4]
     assert np.abs(steer).max() <= math.radians(37.0)
@@ -70,7 +71,7 @@ def test_ackermann_parallel_plan_reverses_in():
 
 def test_warm_replan_starts_from_the_previous_solution():
     scene = default_scene("perpendicular")
-    pl = planner("mecanum")
+    pl = planner("mecanum", "perpendicular")
     cold = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
     nudged = (scene.start[0] + 0.02, scene.start[1] - 0.01, scene.start[2])
     warm = pl.plan(nudged, scene.goal, list(scene.obstacles), warm=True, via=list(scene.via))
@@ -96,7 +97,7 @@ def test_unreachable_slot_fails_within_the_cap():
     # The goal sits in a closed box: no path exists.
     walls = [Rect(0.0, 0.30, 0.40, 0.03), Rect(0.0, -0.30, 0.40, 0.03), Rect(0.37, 0.0, 0.03, 0.30)]
     boxed = walls + [Rect(-0.37, 0.0, 0.03, 0.30)]
-    pl = planner("mecanum", n_obstacles=4)
+    pl = planner("mecanum", "parallel", n_obstacles=4)
     import time
 
     t0 = time.perf_counter()
