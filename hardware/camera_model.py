@@ -70,6 +70,24 @@ class CameraModel:
         out[ok] = h[ok, :2] / h[ok, 2:3]
         return out
 
+    def pixels_to_plane(self, uv: np.ndarray, z: float) -> np.ndarray:
+        """Intersects the rays through pixels (N, 2) with the horizontal plane at height ``z`` (car frame).
+
+        Returns:
+            (N, 2) car-frame points; rays that never reach the plane ahead come back as NaN.
+        """
+        uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+        rays_cam = np.column_stack([(uv[:, 0] - self.cx) / self.fx, (uv[:, 1] - self.cy) / self.fy, np.ones(len(uv))])
+        rays = rays_cam @ self.rotation_car_to_camera()  # camera -> car frame (rows are camera axes)
+        dz = rays[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (z - self.mount_height_m) / dz
+        out = np.full((len(uv), 2), np.nan)
+        ok = np.isfinite(t) & (t > 0)
+        out[ok, 0] = self.mount_x_m + t[ok] * rays[ok, 0]
+        out[ok, 1] = t[ok] * rays[ok, 1]
+        return out
+
     def ground_to_pixels(self, xy: np.ndarray) -> np.ndarray:
         """Projects car-frame ground points (N, 2) to pixels (N, 2); points behind the camera are NaN."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)

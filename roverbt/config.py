@@ -64,6 +64,47 @@ class LaneKeepingConfig:
 
 
 @dataclass(frozen=True)
+class ParkingConfig:
+    """The parking mode.
+
+    Attributes:
+        slot: which slot to park in, ``parallel`` or ``perpendicular``.
+        search_speed_m_s: lane-following speed while looking for the park sign.
+        sightings: park-sign sightings averaged before the slot is located.
+        sign_face_bottom_m: height of the park sign face's lower edge above the ground.
+        sign_face_size_m: side of the square sign face.
+        parallel_from_sign: slot centre relative to the sign's foot, (along the road, to the left), m.
+        perpendicular_from_sign: the same for the perpendicular slot.
+        approach_m: the manoeuvre starts this far before the slot centre, along the road.
+        road_direction_ticks: lane observations averaged for the road's direction at the slot.
+        plan_cap_s: wall-time cap of one planner solve.
+        replan_error_m: re-plan when the tracking error grows beyond this.
+        replan_heading_deg: ... or the heading error beyond this.
+        max_replans: give up (and stop) after this many re-plans.
+        settle_s: time allowed after the plan's end for the final alignment.
+        position_tolerance_m: the alignment is done within this distance (by odometry)...
+        heading_tolerance_deg: ... and this heading error.
+    """
+
+    slot: str = "parallel"
+    search_speed_m_s: float = 0.15
+    sightings: int = 6
+    sign_face_bottom_m: float = 0.12
+    sign_face_size_m: float = 0.10
+    parallel_from_sign: tuple[float, float] = (1.15, -0.66)
+    perpendicular_from_sign: tuple[float, float] = (0.95, -1.08)
+    approach_m: float = 1.0
+    road_direction_ticks: int = 10
+    plan_cap_s: float = 0.5
+    replan_error_m: float = 0.06
+    replan_heading_deg: float = 8.0
+    max_replans: int = 3
+    settle_s: float = 2.5
+    position_tolerance_m: float = 0.01
+    heading_tolerance_deg: float = 1.0
+
+
+@dataclass(frozen=True)
 class SafetyConfig:
     """Host-side safety.
 
@@ -83,6 +124,7 @@ class SimConfig:
         dt_s: lockstep tick period (the camera's frame period).
         substeps: kinematic integration steps per tick.
         texture_m_per_px: ground texture resolution.
+        odometry_drift: scale error of wheel odometry (each axis drawn per run within +-this fraction).
         noise_std: camera pixel noise (0..255 scale); 0 renders clean frames.
         blur_sigma: camera blur in pixels.
         brightness: lighting level multiplier.
@@ -92,6 +134,7 @@ class SimConfig:
     dt_s: float = 1.0 / 30.0
     substeps: int = 2
     texture_m_per_px: float = 0.002
+    odometry_drift: float = 0.005
     noise_std: float = 0.0
     blur_sigma: float = 0.0
     brightness: float = 1.0
@@ -116,6 +159,7 @@ class Config:
 
     lane: LaneDetectionConfig = field(default_factory=LaneDetectionConfig)
     lane_keeping: LaneKeepingConfig = field(default_factory=LaneKeepingConfig)
+    parking: ParkingConfig = field(default_factory=ParkingConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     runner: RunnerConfig = field(default_factory=RunnerConfig)

@@ -29,11 +29,20 @@ TRAFFIC_LIGHT = Key("/perception/traffic_light", "str | None", "traffic-light st
 POSE = Key("/perception/pose", "BodyPose | None", "body key points of the nearest person")
 HANDS = Key("/perception/hands", "list[Hand]", "hand key points")
 FACE = Key("/perception/face", "Face | None", "the nearest face")
-ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]", "odometry pose (x, y, yaw) in the odom frame")
+PARK_SIGN = Key("/perception/park_sign", "roverbt.perception.park_sign.SignSighting | None",
+                "the park sign in the latest frame: ground position in the car frame, or None")
+ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]",
+               "wheel-odometry pose (x, y, yaw) in the odom frame (where the run started)")
+PARKING_SIGN = Key("/parking/sign", "tuple[float, float]",
+                   "the park sign's foot in the odom frame, averaged over its sightings")
+PARKING_SLOT = Key("/parking/slot", "tuple[float, float, float]",
+                   "target pose of the parking slot in the odom frame, from the park sign's sightings")
+PARKING_RESULT = Key("/parking/result", "str", "how the parking manoeuvre ended: 'parked' or 'failed: REASON'")
 COMMAND = Key("/robot/command", "tuple[float, float, float]", "the chassis command (vx, vy, wz) last sent")
 SAFETY_STOP = Key("/safety/stop_reason", "str | None", "why the safety layer stopped the car, None when it did not")
 
-ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, POSE, HANDS, FACE, ODOMETRY, COMMAND, SAFETY_STOP)
+ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, PARK_SIGN, POSE, HANDS, FACE, ODOMETRY, COMMAND,
+                             PARKING_SIGN, PARKING_SLOT, PARKING_RESULT, SAFETY_STOP)
 BY_PATH: dict[str, Key] = {k.path: k for k in ALL_KEYS}
 
 

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from roverbt import keys
 from roverbt.clock import SimClock
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
@@ -39,29 +40,34 @@ class LockstepRunner:
         seed: seeds start-pose jitter and camera noise; the same seed gives the same run.
     """
 
-    def __init__(self, mode: Mode, config: Config, chassis: str = "mecanum", seed: int = 0) -> None:
+    def __init__(self, mode: Mode, config: Config, chassis: str = "mecanum", seed: int = 0,
+                 start: tuple[float, float, float] | None = None, world=None, **build_options: Any) -> None:
         self.config = config
         self.mode = mode
         self.seed = seed
         sim = config.sim
         options = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
-        self.car = SimCar(load_world(sim.world), chassis, config.camera, seed, options,
-                          texture_m_per_px=sim.texture_m_per_px)
+        self.car = SimCar(world or load_world(sim.world), chassis, config.camera, seed, options,
+                          texture_m_per_px=sim.texture_m_per_px, start=start, odometry_drift=sim.odometry_drift)
         self.clock = SimClock()
         self.watchdog = ChassisWatchdog(self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)
         self.robot = Robot(self.watchdog, kind=chassis)
-        self.session = TreeSession(mode, self.robot, config, self.clock)
+        self.session = TreeSession(mode, self.robot, config, self.clock, **build_options)
         self.ticks = 0
         self._still_since: float | None = None
+        self.finished = False  # set by an on_tick observer to end the run early
+        self.poses: list[tuple[float, float, float]] = []
 
     def step(self) -> None:
         """One tick: render, perceive, commit + tick, watchdog check, step the world by dt."""
         stamp = self.clock.now()
         frame = self.car.render()
         self.session.perceive(frame, stamp)
+        self.session.inbox.post(keys.ODOMETRY, self.car.odometry, stamp)
         self.session.tick()
         self.watchdog.check()
         self.car.step(self.config.sim.dt_s, self.config.sim.substeps)
+        self.poses.append(self.car.vehicle.pose)
         self.clock.advance(self.config.sim.dt_s)
         self.ticks += 1
         if self.car.vehicle.speed < 1e-3 and not self.watchdog.moving:
@@ -74,7 +80,7 @@ class LockstepRunner:
         return self._still_since is not None and self.clock.now() - self._still_since >= STALL_S
 
     def done(self, until: StopAfter) -> bool:
-        return ((until.laps is not None and self.car.metrics.laps >= until.laps)
+        return (self.finished or (until.laps is not None and self.car.metrics.laps >= until.laps)
                 or (until.ticks is not None and self.ticks >= until.ticks)
                 or (until.duration_s is not None and self.clock.now() >= until.duration_s - 1e-9)
                 or self.stalled)

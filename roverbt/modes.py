@@ -43,12 +43,20 @@ def _lane_worker(config: Config) -> Any:
     return LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera)
 
 
+def _park_sign_worker(config: Config) -> Any:
+    from roverbt.perception.park_sign import ParkSignFinder
+
+    return ParkSignFinder(config.camera, config.parking.sign_face_bottom_m, config.lane.lab_config)
+
+
 def _registry() -> dict[str, Mode]:
-    from roverbt.trees import lane_keeping
+    from roverbt.trees import lane_keeping, parking
 
     lane = WorkerSpec(keys.LANE, _lane_worker)
+    sign = WorkerSpec(keys.PARK_SIGN, _park_sign_worker)
     return {
         "lane-keeping": Mode("lane-keeping", lane_keeping.DESCRIPTION, lane_keeping.build, (lane,)),
+        "parking": Mode("parking", parking.DESCRIPTION, parking.build, (lane, sign)),
     }
 
 

@@ -19,14 +19,16 @@ from roverbt.stamped import Stamped
 class TreeSession:
     """Builds ``mode``'s tree on ``robot`` and the workers it needs; the inbox commits before each tick."""
 
-    def __init__(self, mode: Mode, robot: Robot, config: Config, clock: Clock) -> None:
+    def __init__(self, mode: Mode, robot: Robot, config: Config, clock: Clock, **build_options: Any) -> None:
         self.mode = mode
         self.robot = robot
         self.config = config
         self.clock = clock
+        # A new run starts from an empty blackboard: nothing from an earlier run in this process leaks in.
+        py_trees.blackboard.Blackboard.storage.clear()
         self.inbox = Inbox()
         self.workers: list[tuple[keys.Key, Any]] = [(spec.key, spec.make(config)) for spec in mode.workers]
-        self.root = mode.build(robot, config, clock)
+        self.root = mode.build(robot, config, clock, **build_options)
         self.tree = py_trees.trees.BehaviourTree(self.root)
         self.tree.add_pre_tick_handler(self.inbox.commit)
         self.tree.setup(timeout=5.0)
@@ -44,7 +46,14 @@ class TreeSession:
                                  overwrite=True)
 
     def statuses(self) -> dict[str, str]:
-        return {b.name: b.status.value for b in self.root.iterate()}
+        """Each behaviour's status by name; a name used again gets a numbered suffix (``Follow lane #2``)."""
+        out: dict[str, str] = {}
+        for b in self.root.iterate():
+            name, n = b.name, 2
+            while name in out:
+                name, n = f"{b.name} #{n}", n + 1
+            out[name] = b.status.value
+        return out
 
     def tip_name(self) -> str | None:
         tip = self.root.tip()

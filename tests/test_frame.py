@@ -53,7 +53,7 @@ def test_inbox_is_thread_safe():
 def test_keys_are_namespaced_and_unique():
     paths = [k.path for k in keys.ALL_KEYS]
     assert len(paths) == len(set(paths))
-    assert {keys.namespace(p) for p in paths} == {"/perception", "/robot", "/safety"}
+    assert {keys.namespace(p) for p in paths} == {"/perception", "/robot", "/parking", "/safety"}
 
 
 def test_stamped_freshness():

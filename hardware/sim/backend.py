@@ -52,17 +52,27 @@ class SimCar:
 
     def __init__(self, world: World, kind: str, camera: CameraModel, seed: int = 0,
                  render_options: RenderOptions | None = None, start_jitter: bool = True,
-                 texture_m_per_px: float = 0.002, limits: MotionLimits | None = None) -> None:
+                 texture_m_per_px: float = 0.002, limits: MotionLimits | None = None,
+                 start: tuple[float, float, float] | None = None, odometry_drift: float = 0.01) -> None:
         self.world = world
         self.rng = np.random.default_rng(seed)
-        lateral = world.lane_centre_offset(world.start_lane)
-        x, y, yaw = world.track.pose_at(world.start_s, lateral)
-        if start_jitter:
-            dl = float(self.rng.uniform(-0.03, 0.03))
-            dyaw = math.radians(float(self.rng.uniform(-3.0, 3.0)))
-            x, y, _ = world.track.pose_at(world.start_s, lateral + dl)
-            yaw += dyaw
+        if start is not None:
+            x, y, yaw = start
+        else:
+            lateral = world.lane_centre_offset(world.start_lane)
+            x, y, yaw = world.track.pose_at(world.start_s, lateral)
+            if start_jitter:
+                dl = float(self.rng.uniform(-0.03, 0.03))
+                dyaw = math.radians(float(self.rng.uniform(-3.0, 3.0)))
+                x, y, _ = world.track.pose_at(world.start_s, lateral + dl)
+                yaw += dyaw
         self.vehicle = Vehicle(kind, x, y, yaw, limits=limits or MotionLimits())
+        # Wheel odometry: the true twist with a per-run scale error on each axis, integrated from zero.
+        self.odometry_scale = tuple(1.0 + float(self.rng.uniform(-odometry_drift, odometry_drift)) for _ in range(3))
+        self.odometry = (0.0, 0.0, 0.0)
+        self.obstacles: list = []
+        self.contacts = 0
+        self._in_contact = False
         self.chassis = SimChassis()
         self.renderer = Renderer(world, camera, texture_m_per_px)
         self.render_options = render_options
@@ -87,8 +97,32 @@ class SimCar:
         with self._lock:
             for _ in range(max(1, substeps)):
                 self.vehicle.step(cmd, h)
+                self._integrate_odometry(h)
             self.metrics.update(self.vehicle)
+            self._check_contact()
             self.time += dt
+
+    def _integrate_odometry(self, dt: float) -> None:
+        v = self.vehicle
+        sx, sy, sw = self.odometry_scale
+        x, y, yaw = self.odometry
+        vx, vy, wz = v.vx * sx, v.vy * sy, v.wz * sw
+        mid = yaw + 0.5 * wz * dt
+        self.odometry = (x + (vx * math.cos(mid) - vy * math.sin(mid)) * dt,
+                         y + (vx * math.sin(mid) + vy * math.cos(mid)) * dt, yaw + wz * dt)
+
+    def _check_contact(self) -> None:
+        """Counts each new contact of the car's body with an obstacle (exact rectangle test)."""
+        if not self.obstacles:
+            return
+        from roverbt.planning.geometry import footprint, overlap
+
+        g = self.vehicle.geom
+        body = footprint(self.vehicle.pose, g.length_m, g.width_m)
+        touching = any(overlap(body, o) for o in self.obstacles)
+        if touching and not self._in_contact:
+            self.contacts += 1
+        self._in_contact = touching
 
     def truth(self) -> dict[str, float]:
         v = self.vehicle

@@ -103,19 +103,19 @@ def _paint_crosswalk(p: _Painter, world: World, xw: dict) -> None:
 def _paint_parking(p: _Painter, world: World) -> None:
     white = world.colors["white"]
     line = 0.015
-    for slot in world.parking.get("slots", []):
-        s0 = float(slot["s"])
-        if slot["kind"] == "parallel":
-            s1 = s0 + float(slot["length"])
-            inner = -world.lanes * world.lane_width + 0.02
-            outer = inner + float(slot["width"])
-        else:
-            s1 = s0 + float(slot["width"])
-            outer = world.road_inner_edge
-            inner = outer - float(slot["length"])
+    for kind in ("parallel", "perpendicular"):
+        slot = world.parking.get(kind)
+        if not slot:
+            continue
+        s_mid, lat = float(slot["s"]), float(slot["lateral"])
+        along, across = (float(slot["length"]), float(slot["width"])) if kind == "parallel" else (
+            float(slot["width"]), float(slot["length"]))
+        s0, s1 = s_mid - along / 2, s_mid + along / 2
+        outer, inner = lat + across / 2, lat - across / 2
+        if kind == "perpendicular":
             p.strip(s0, s1, outer, inner, world.colors["asphalt"])
         p.strip(s0, s1, inner + line, inner, white)
         p.strip(s0, s0 + line, outer, inner, white)
         p.strip(s1 - line, s1, outer, inner, white)
-        if slot["kind"] == "parallel":
+        if kind == "parallel":
             p.strip(s0, s1, outer, outer - line, white)

@@ -61,6 +61,22 @@ class World:
     def props_of(self, kind: str) -> list[dict[str, Any]]:
         return [p for p in self.props if p["type"] == kind]
 
+    def slot_frame(self, kind: str) -> tuple[float, float, float]:
+        """World pose of a parking slot's frame: its centre, x along the road's direction of travel.
+
+        Raises:
+            WorldError: when the world has no slot of that kind.
+        """
+        slot = self.parking.get(kind)
+        if not slot:
+            raise WorldError(f"world {self.name!r} has no {kind} parking slot")
+        return self.track.pose_at(float(slot["s"]), float(slot["lateral"]))
+
+    def slot_size(self, kind: str) -> tuple[float, float]:
+        """(length, width) of a slot: along and across the parked car."""
+        slot = self.parking[kind]
+        return float(slot["length"]), float(slot["width"])
+
 
 def default_world_path() -> Path:
     return Path(str(resources.files("roverbt.hardware.sim") / "worlds" / "default.yaml"))

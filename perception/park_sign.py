@@ -1,0 +1,92 @@
+"""Park-sign finder by colour and shape: a stand-in until the object detector provides the sign.
+
+The park sign is a blue square; the go and right signs are blue discs. Blue regions are found in
+LAB space (the thresholds file's ``blue`` entry), squares are told from discs by the corners of
+their outline, and the sign's foot on the ground comes from its face's lower edge and the
+camera model (the face's lower edge is at a known height).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from roverbt.hardware.camera_model import CameraModel
+from roverbt.perception.lab_config import lab_thresholds, load_lab_config
+
+MIN_AREA_PX = 60.0
+CORNER_EPS = 0.04  # polygon simplification tolerance, as a share of the outline's length
+
+
+@dataclass(frozen=True)
+class SignSighting:
+    """The park sign in one frame.
+
+    Attributes:
+        x_m, y_m: the sign's foot on the ground in the car frame (x forward, y left).
+        box: (x1, y1, x2, y2) of the face in pixels.
+    """
+
+    x_m: float
+    y_m: float
+    box: tuple[int, int, int, int]
+
+    def summary(self) -> dict[str, object]:
+        return {"x_m": round(self.x_m, 3), "y_m": round(self.y_m, 3), "box": list(self.box)}
+
+
+class ParkSignFinder:
+    """Perception worker: ``process(frame, stamp)`` -> :class:`SignSighting` or None.
+
+    Args:
+        camera: camera model.
+        face_bottom_m: height of the face's lower edge above the ground.
+        lab_config: thresholds file or mapping (None: shipped defaults); its ``blue`` entry is used.
+    """
+
+    def __init__(self, camera: CameraModel, face_bottom_m: float,
+                 lab_config: str | Path | dict[str, Any] | None = None) -> None:
+        self.camera = camera
+        self.face_bottom_m = face_bottom_m
+        self.lo, self.hi = lab_thresholds(load_lab_config(lab_config), "blue")
+
+    def _mask(self, rgb: np.ndarray) -> np.ndarray:
+        return cv2.inRange(cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB), self.lo, self.hi)
+
+    def process(self, frame: np.ndarray, stamp: float) -> SignSighting | None:
+        small = cv2.resize(frame, (frame.shape[1] // 2, frame.shape[0] // 2), interpolation=cv2.INTER_AREA)
+        contours = cv2.findContours(self._mask(small), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[-2]
+        best = None
+        for c in contours:
+            area = cv2.contourArea(c)
+            x, y, w, h = cv2.boundingRect(c)
+            if area * 4 < MIN_AREA_PX or not 0.6 <= w / h <= 1.6:
+                continue
+            # A square face seen in perspective is still a quadrilateral; a disc simplifies to more corners.
+            hull = cv2.convexHull(c)
+            corners = cv2.approxPolyDP(hull, CORNER_EPS * cv2.arcLength(hull, True), True)
+            if len(corners) == 4 and area >= 0.9 * cv2.contourArea(hull) and (best is None or area > best[0]):
+                best = (area, x, y, w, h)
+        if best is None:
+            return None
+        _, x, y, w, h = best
+        x1, y1, x2, y2 = 2 * x - 2, 2 * y - 2, 2 * (x + w) + 2, 2 * (y + h) + 2
+        x1, y1 = max(0, x1), max(0, y1)
+        x2, y2 = min(frame.shape[1], x2), min(frame.shape[0], y2)
+        roi = self._mask(np.ascontiguousarray(frame[y1:y2, x1:x2])) > 0
+        cols = np.flatnonzero(roi.any(axis=0))
+        if len(cols) < 3:
+            return None
+        mid = cols[len(cols) // 3: max(len(cols) // 3 + 1, 2 * len(cols) // 3)]
+        # Lower edge: the last blue row in each middle column, at the pixel's bottom boundary.
+        bottoms = [np.flatnonzero(roi[:, c])[-1] + 1.0 for c in mid if roi[:, c].any()]
+        v = y1 + float(np.median(bottoms))
+        u = x1 + (cols[0] + cols[-1] + 1) / 2.0
+        foot = self.camera.pixels_to_plane(np.array([[u, v]]), self.face_bottom_m)[0]
+        if not np.isfinite(foot).all():
+            return None
+        return SignSighting(float(foot[0]), float(foot[1]), (x1 + int(cols[0]), y1, x1 + int(cols[-1]) + 1, int(v)))
