@@ -69,7 +69,7 @@ class LocateParkSign(py_trees.behaviour.Behaviour):
 
 
 class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
-    """RUNNING until the car is ``approach_m`` before the slot along the road, then writes ``/parking/slot``.
+    """RUNNING until the car is the approach distance before the slot along the road, then writes ``/parking/slot``.
 
     The road's direction at the slot is the car's odometry heading plus the lane's heading, averaged
     over the last lane observations (the car is on the straight beside the slot by then).
@@ -79,6 +79,7 @@ class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
         super().__init__(name)
         self.config = config
         self.offset = config.parallel_from_sign if slot_kind == "parallel" else config.perpendicular_from_sign
+        self.approach = config.parallel_approach_m if slot_kind == "parallel" else config.perpendicular_approach_m
         self.bb = self.attach_blackboard_client(name=name)
         for key in (keys.PARKING_SIGN, keys.ODOMETRY, keys.LANE):
             self.bb.register_key(key=key.path, access=Access.READ)
@@ -100,7 +101,7 @@ class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
             return Status.RUNNING
         road = math.atan2(np.mean(np.sin(self._headings)), np.mean(np.cos(self._headings)))
         along = math.cos(road) * (odom.value[0] - foot.value[0]) + math.sin(road) * (odom.value[1] - foot.value[1])
-        to_go = self.offset[0] - self.config.approach_m - along
+        to_go = self.offset[0] - self.approach - along
         self.feedback_message = f"{to_go:+.2f} m to the manoeuvre start"
         if to_go > 0 or len(self._headings) < self.config.road_direction_ticks:
             return Status.RUNNING
@@ -165,7 +166,8 @@ class ExecuteParking(py_trees.behaviour.Behaviour):
     def _request_plan(self, start: Pose, warm: bool) -> None:
         scene, chassis = self.scene, self.robot.kind
         self._future = self._pool.submit(self.planner.plan, start, scene.goal, list(scene.obstacles), warm,
-                                         scene.via_for(chassis))
+                                         scene.via_for(chassis, start, self.planner.n),
+                                         scene.fallback_via_for(chassis))
         if self.wait:
             concurrent.futures.wait([self._future])
 

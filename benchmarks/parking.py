@@ -39,7 +39,8 @@ def main() -> int:
                 start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
                          scene.start[2] + math.radians(rng.uniform(-8, 8)))
                 try:
-                    r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind))
+                    r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False,
+                                via=scene.via_for(kind, start, pl.n), fallback_via=scene.fallback_via_for(kind))
                 except PlanningError:
                     fails += 1
                     continue
@@ -48,7 +49,8 @@ def main() -> int:
                 x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
                 try:
                     w = pl.plan((x + 0.02, y - 0.02, th), scene.goal, list(scene.obstacles), warm=True,
-                                via=scene.via_for(kind))
+                                via=scene.via_for(kind, (x + 0.02, y - 0.02, th), pl.n),
+                                fallback_via=scene.fallback_via_for(kind))
                 except PlanningError:
                     fails += 1
                     continue

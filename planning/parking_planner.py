@@ -23,6 +23,12 @@ SUPERELLIPSE_POWER = 6
 # midpoints, grown by the clearance; its corners are rounded by up to 11 % of the half sizes.
 
 
+# Every plan is checked on the exact footprint, densely in time: it must keep this distance from the
+# obstacles (room for the slot's position error and the tracking error), or it is re-solved with more
+# clearance.
+VERIFY_MARGIN_M = 0.02
+
+
 class PlanningError(RuntimeError):
     """The planner could not give a trajectory. ``reason`` is infeasible, timed_out or bad_request."""
 
@@ -200,6 +206,8 @@ class ParkingPlanner:
     def _guess(self, start: Pose, goal: Pose, via: list[Pose]) -> np.ndarray:
         """A piecewise-straight path through ``via`` at a gentle speed, with consistent velocity states."""
         m, n = self.model, self.n
+        if len(via) == n + 1:
+            return self._dense_guess(via)
         pts = [start, *via, goal]
         seg = [math.hypot(b[0] - a[0], b[1] - a[1]) + 0.1 * abs(wrap(b[2] - a[2]))
                for a, b in zip(pts, pts[1:], strict=False)]
@@ -218,10 +226,15 @@ class ParkingPlanner:
         X[1] = np.interp(s, cum, [p[1] for p in pts])
         X[2] = np.interp(s, cum, yaw)
         t_total = total / (0.5 * self.limits.max_speed) + 2.0
-        dt = t_total / n
-        vx_w = np.gradient(X[0], dt)
-        vy_w = np.gradient(X[1], dt)
-        w = np.gradient(X[2], dt)
+        if len(pts) - 1 == n_ph:
+            per = n // n_ph
+            t_nodes = np.concatenate([[0.0], np.cumsum(np.repeat(
+                [(length / (0.5 * self.limits.max_speed) + 0.7) / per for length in seg], per))])
+        else:
+            t_nodes = np.linspace(0.0, t_total, n + 1)
+        vx_w = np.gradient(X[0], t_nodes)
+        vy_w = np.gradient(X[1], t_nodes)
+        w = np.gradient(X[2], t_nodes)
         c, sn = np.cos(X[2]), np.sin(X[2])
         v_body = c * vx_w + sn * vy_w
         lo, hi, _, _ = m.bounds(self.limits)
@@ -236,7 +249,40 @@ class ParkingPlanner:
         X[3:, -1] = 0.0
         X[3:] = np.clip(X[3:], np.array(lo[3:])[:, None], np.array(hi[3:])[:, None])
         U = np.zeros((m.nu, n))  # noqa: N806
-        return np.concatenate([X.T.ravel(), U.T.ravel(), [t_total / len(self.phases)] * len(self.phases)])
+        if len(pts) - 1 == n_ph:
+            durations = [length / (0.5 * self.limits.max_speed) + 0.7 for length in seg]
+        else:
+            durations = [t_total / n_ph] * n_ph
+        return np.concatenate([X.T.ravel(), U.T.ravel(), durations])
+
+    def _dense_guess(self, path: list[Pose]) -> np.ndarray:
+        """A guess of one pose per node (reference point), e.g. a scripted manoeuvre; phases split the nodes evenly."""
+        m, n = self.model, self.n
+        X = np.zeros((m.nx, n + 1))  # noqa: N806
+        X[0] = [p[0] for p in path]
+        X[1] = [p[1] for p in path]
+        X[2] = np.unwrap([p[2] for p in path])
+        per = n // len(self.phases)
+        durations = []
+        for j in range(len(self.phases)):
+            seg = np.hypot(np.diff(X[0, j * per:(j + 1) * per + 1]), np.diff(X[1, j * per:(j + 1) * per + 1])).sum()
+            durations.append(seg / (0.6 * self.limits.max_speed) + 0.5)
+        t_nodes = np.concatenate([[0.0], np.cumsum(np.repeat(np.array(durations) / per, per))])
+        vx_w, vy_w, w = (np.gradient(X[i], t_nodes) for i in range(3))
+        c, sn = np.cos(X[2]), np.sin(X[2])
+        v_body = c * vx_w + sn * vy_w
+        if m.kind == "ackermann":
+            X[3] = v_body
+            X[4] = np.arctan2(m.geom.wheelbase_m * w * np.sign(v_body + 1e-9), np.abs(v_body) + 1e-3)
+        elif m.kind == "tank":
+            X[3], X[4] = v_body, w
+        else:
+            X[3], X[4], X[5] = v_body, -sn * vx_w + c * vy_w, w
+        X[3:, 0] = 0.0
+        X[3:, -1] = 0.0
+        lo, hi, _, _ = m.bounds(self.limits)
+        X[3:] = np.clip(X[3:], np.array(lo[3:])[:, None], np.array(hi[3:])[:, None])
+        return np.concatenate([X.T.ravel(), np.zeros(m.nu * n), durations])
 
     def check_request(self, start: Pose, goal: Pose, obstacles: list[Rect]) -> None:
         """Raises PlanningError(bad_request) for a start inside an obstacle or a goal that does not fit."""
@@ -253,12 +299,14 @@ class ParkingPlanner:
                                                    f"come within {self.clearance * 100:.1f} cm of an obstacle")
 
     def plan(self, start: Pose, goal: Pose, obstacles: list[Rect], warm: bool = True,
-             via: list[Pose] | None = None) -> PlanResult:
+             via: list[Pose] | None = None, fallback_via: list[Pose] | None = None) -> PlanResult:
         """Plans from ``start`` to ``goal`` (chassis-centre poses, plan frame).
 
         Args:
             warm: start from the previous solution when there is one (re-planning).
-            via: poses for the scripted initial guess of the second attempt (e.g. beside the slot).
+            via: poses for the scripted initial guess (e.g. beside the slot), or a whole path of one pose
+                per node.
+            fallback_via: another scripted guess, tried last.
 
         Raises:
             PlanningError: bad_request, infeasible or timed_out.
@@ -273,6 +321,9 @@ class ParkingPlanner:
         if via:
             attempts.append(("scripted", self._guess(s_ref, g_ref, [self._ref_pose(v) for v in via]), None, None))
         attempts.append(("straight", self._guess(s_ref, g_ref, []), None, None))
+        if fallback_via:
+            attempts.append(("fallback", self._guess(s_ref, g_ref, [self._ref_pose(v) for v in fallback_via]), None,
+                             None))
         started = time.perf_counter()
         last_status = ""
         clearance = self.clearance
@@ -293,7 +344,7 @@ class ParkingPlanner:
                 continue
             w = np.asarray(sol["x"]).ravel()
             traj = self._unpack(w)
-            if first_contact(traj, obstacles, self.length, self.width) is not None:
+            if first_contact(traj, obstacles, self.length, self.width, margin=VERIFY_MARGIN_M) is not None:
                 # The smooth obstacle shapes are rounded at the corners: keep more distance and re-solve
                 # from this solution.
                 clearance += 0.015
@@ -318,10 +369,10 @@ class ParkingPlanner:
 
 
 def first_contact(traj: Trajectory, obstacles: list[Rect], length: float, width: float,
-                  step_s: float = 0.05) -> float | None:
-    """Time of the first contact of the car's exact footprint with an obstacle along ``traj``, or None."""
+                  step_s: float = 0.05, margin: float = 0.0) -> float | None:
+    """Time at which the car's exact footprint along ``traj`` first comes within ``margin`` of an obstacle, or None."""
     for t in np.arange(0.0, traj.duration + step_s, step_s):
         body = footprint(traj.centre_pose(traj.state_at(float(t))), length, width)
-        if any(overlap(body, o) for o in obstacles):
+        if any(overlap(body, o, margin) for o in obstacles):
             return float(t)
     return None

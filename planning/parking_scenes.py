@@ -37,7 +37,14 @@ class ParkingScene:
     ackermann_via: tuple[Pose, ...]
     ackermann_phases: tuple[str, ...]
 
-    def via_for(self, chassis: str) -> list[Pose]:
+    def via_for(self, chassis: str, start: Pose | None = None, intervals: int = 24) -> list[Pose]:
+        """The planner's scripted guess for ``chassis``; for an Ackermann car entering a parallel bay from
+        ``start`` it is a whole drive-past-and-reverse path of ``intervals + 1`` poses."""
+        if chassis == "ackermann" and self.kind == "parallel" and start is not None:
+            return two_arc_parallel_path(start, self.goal, intervals)
+        return self.fallback_via_for(chassis)
+
+    def fallback_via_for(self, chassis: str) -> list[Pose]:
         return list(self.ackermann_via if chassis == "ackermann" else self.via)
 
     def phases_for(self, chassis: str) -> tuple[str, ...]:
@@ -84,10 +91,42 @@ def parking_scene(kind: str, slot_length: float, slot_width: float, lane_offset:
     raise ValueError(f"unknown slot kind {kind!r}; choose one of {', '.join(SLOT_KINDS)}")
 
 
+def two_arc_parallel_path(start: Pose, goal: Pose, intervals: int, radius: float = 0.42,
+                          wheelbase: float = 0.213) -> list[Pose]:
+    """Chassis-centre poses of the textbook Ackermann parallel manoeuvre, as three equal phases of nodes:
+    drive forward to beside the bay, reverse along two opposite arcs of ``radius`` into it, stand.
+
+    Poses are in the slot frame (goal heading 0, arrival lane at +y); the arcs are laid for the rear axle.
+    """
+    per = intervals // 3
+    half = wheelbase / 2
+    gx, gy = goal[0] - half, goal[1]
+    sx, sy = start[0] - half * math.cos(start[2]), start[1] - half * math.sin(start[2])
+    d = max(0.05, min(sy - gy, 3.5 * radius))
+    phi = math.acos(1.0 - d / (2.0 * radius))
+    rx, ry = gx + 2.0 * radius * math.sin(phi), gy + d
+    ref: list[Pose] = []
+    for i in range(per + 1):  # forward, straight to the reversing point
+        t = i / per
+        ref.append((sx + t * (rx - sx), sy + t * (ry - sy), (1 - t) * start[2]))
+    c1 = (rx, ry - radius)
+    p1 = (c1[0] - radius * math.sin(phi), c1[1] + radius * math.cos(phi))
+    c2 = (p1[0] - radius * math.sin(phi), p1[1] + radius * math.cos(phi))
+    first = per // 2
+    for i in range(1, first + 1):  # reverse, yaw rising to phi
+        th = phi * i / first
+        ref.append((c1[0] - radius * math.sin(th), c1[1] + radius * math.cos(th), th))
+    for i in range(1, per - first + 1):  # reverse, yaw back to 0
+        th = phi * (1 - i / (per - first))
+        ref.append((c2[0] + radius * math.sin(th), c2[1] - radius * math.cos(th), th))
+    ref += [(gx, gy, 0.0)] * (intervals + 1 - len(ref))
+    return [(x + half * math.cos(th), y + half * math.sin(th), th) for x, y, th in ref]
+
+
 def default_scene(kind: str) -> ParkingScene:
-    """The scenes of the default world: a 0.80 x 0.32 m bay one lane over, a 0.42 x 0.34 m slot beyond it."""
+    """The scenes of the default world: a 0.90 x 0.32 m bay one lane over, a 0.42 x 0.34 m slot beyond it."""
     if kind == "parallel":
-        return parking_scene("parallel", 0.80, 0.32, 0.36)
+        return parking_scene("parallel", 0.90, 0.32, 0.36)
     return parking_scene("perpendicular", 0.42, 0.34, 0.78)
 
 

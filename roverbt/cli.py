@@ -21,11 +21,14 @@ from roverbt.hardware.sim.world import WorldError
 from roverbt.hardware.video_camera import CameraOpenError
 from roverbt.lockstep import LockstepRunner, StopAfter
 from roverbt.modes import MODES, UnknownModeError, get_mode
+from roverbt.parking_plot import PlotError
 from roverbt.perception.lab_config import LabConfigError
+from roverbt.planning.parking_scenes import SLOT_KINDS
 from roverbt.recorder import Recorder, RecorderError
 from roverbt.session import blackboard_snapshot
 
-USAGE_ERRORS = (ConfigError, LabConfigError, WorldError, UnknownModeError, RecorderError, CameraOpenError)
+USAGE_ERRORS = (ConfigError, LabConfigError, WorldError, UnknownModeError, RecorderError, CameraOpenError,
+                PlotError)
 MAX_SPEED_M_S = 0.6
 
 
@@ -96,6 +99,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help="perception from a real camera index or a video file; commands are printed "
                           "(no robot backend yet)")
     run.add_argument("--no-view", action="store_true", help="no live terminal view")
+    parking = run.add_argument_group("parking mode")
+    parking.add_argument("--slot", choices=SLOT_KINDS, help="parking slot (default from the config: parallel)")
+    parking.add_argument("--trials", type=_int_at_least(1),
+                         help="parking trials from random starts (+-20 cm along, +-10 cm across, +-8 deg)")
+    parking.add_argument("--baseline", choices=("vendor",),
+                         help="also run the vendor's timed manoeuvre from the same starts")
+    parking.add_argument("--plot", metavar="FILE", help="save a picture of the slot and the paths (PNG)")
     return parser
 
 
@@ -164,6 +174,13 @@ def _print_summary(summary: dict[str, Any]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
     config = _config_for(args)
+    parking_options = [name for name in ("slot", "trials", "baseline", "plot") if getattr(args, name) is not None]
+    if mode.name != "parking" and parking_options:
+        raise UsageError(f"--{parking_options[0]} is an option of the parking mode")
+    if mode.name == "parking" and not (args.realtime or args.camera):
+        summary = _run_parking_trials(args, config)
+        print(json.dumps(summary) if args.json else _parking_text(summary))
+        return 0
     if args.camera is not None and args.realtime:
         raise UsageError("--camera already runs in real time; drop --realtime")
     show_view = sys.stdout.isatty() and not args.json and not args.no_view
@@ -297,6 +314,35 @@ def _run_camera(args, mode, config: Config, show_view: bool) -> dict[str, Any]:
                             f"roverbt run {mode.name} (camera {args.camera}, commands not sent)")
     summary["commands"] = len(chassis.log)
     return summary
+
+
+def _run_parking_trials(args: argparse.Namespace, config: Config) -> dict[str, Any]:
+    from roverbt.parking_trials import run_trials
+
+    if args.laps or args.ticks or args.duration:
+        raise UsageError("parking runs trials: use --trials N, not --laps/--ticks/--duration")
+    if args.slot:
+        config = config.with_overrides({"parking": {"slot": args.slot}}, "command line")
+    plotter = None
+    if args.plot:
+        from roverbt.parking_plot import check_writable
+
+        plotter = check_writable(args.plot)
+    summary, ours, theirs = run_trials(config, args.chassis, args.trials or 1, args.seed, args.baseline)
+    if plotter is not None:
+        from roverbt.hardware.sim.world import load_world
+        from roverbt.parking_plot import save_plot
+
+        save_plot(args.plot, load_world(config.sim.world), config.parking.slot, ours, theirs)
+    return summary
+
+
+def _parking_text(summary: dict[str, Any]) -> str:
+    lines = [f"{k:<24} {v}" for k, v in summary.items() if k != "baseline"]
+    if "baseline" in summary:
+        lines.append("baseline (vendor timed manoeuvre, same starts):")
+        lines += [f"  {k:<22} {v}" for k, v in summary["baseline"].items() if k != "name"]
+    return "\n".join(lines)
 
 
 def _terminate(signum: int, frame: Any) -> None:

@@ -75,7 +75,8 @@ class ParkingConfig:
         sign_face_size_m: side of the square sign face.
         parallel_from_sign: slot centre relative to the sign's foot, (along the road, to the left), m.
         perpendicular_from_sign: the same for the perpendicular slot.
-        approach_m: the manoeuvre starts this far before the slot centre, along the road.
+        parallel_approach_m: the manoeuvre into the parallel bay starts this far before its centre.
+        perpendicular_approach_m: the same for the perpendicular slot.
         road_direction_ticks: lane observations averaged for the road's direction at the slot.
         plan_cap_s: wall-time cap of one planner solve.
         replan_error_m: re-plan when the tracking error grows beyond this.
@@ -93,9 +94,10 @@ class ParkingConfig:
     sign_face_size_m: float = 0.10
     parallel_from_sign: tuple[float, float] = (1.15, -0.66)
     perpendicular_from_sign: tuple[float, float] = (0.95, -1.08)
-    approach_m: float = 1.0
+    parallel_approach_m: float = 1.2
+    perpendicular_approach_m: float = 1.0
     road_direction_ticks: int = 10
-    plan_cap_s: float = 0.5
+    plan_cap_s: float = 1.5
     replan_error_m: float = 0.06
     replan_heading_deg: float = 8.0
     max_replans: int = 3

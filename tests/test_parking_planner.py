@@ -29,7 +29,8 @@ def planner(kind: str, slot: str = "parallel", n_obstacles: int = 3) -> ParkingP
 def test_plan_reaches_the_slot_without_contact(kind, slot):
     scene = default_scene(slot)
     pl = planner(kind, slot)
-    result = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind))
+    result = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
+                     via=scene.via_for(kind, scene.start, pl.n), fallback_via=scene.fallback_via_for(kind))
     traj = result.trajectory
     end = relative(scene.goal, traj.centre_pose(traj.states[-1]))
     assert math.hypot(end[0], end[1]) < 1e-3 and abs(end[2]) < 1e-3
@@ -46,8 +47,9 @@ def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
     rng = np.random.default_rng(4)
     start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
              scene.start[2] + math.radians(rng.uniform(-8, 8)))
-    traj = planner(kind, slot).plan(start, scene.goal, list(scene.obstacles), warm=False,
-                                    via=scene.via_for(kind)).trajectory
+    pl = planner(kind, slot)
+    traj = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind, start, pl.n),
+                   fallback_via=scene.fallback_via_for(kind)).trajectory
     car = Vehicle(kind, *start)  # with actuation lag and acceleration limits
     dt, t = 1 / 30, 0.0
     while t < traj.duration + 2.0:
@@ -62,8 +64,9 @@ def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
 
 def test_ackermann_parallel_plan_reverses_in():
     scene = default_scene("parallel")
-    traj = planner("ackermann", "parallel").plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
-                                                 via=scene.via_for("ackermann")).trajectory
+    pl = planner("ackermann", "parallel")
+    traj = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
+                   via=scene.via_for("ackermann", scene.start, pl.n)).trajectory
     assert traj.reverses
     steer = traj.states[:, 4]
     assert np.abs(steer).max() <= math.radians(37.0)

@@ -37,7 +37,7 @@ parking:
   # On the top straight, after the park sign (s 4.60). Slot centres are given like props: `s`
   # along the yellow line, `lateral` from it. A run parks in one slot; its obstacles (parked cars
   # and a kerb or end wall, see roverbt.planning.parking_scenes) are there for that run.
-  parallel: {s: 5.75, lateral: -0.54, length: 0.80, width: 0.32}        # in the inner lane, along the kerb
+  parallel: {s: 5.75, lateral: -0.54, length: 0.90, width: 0.32}        # in the inner lane, along the kerb
   perpendicular: {s: 5.55, lateral: -0.96, length: 0.42, width: 0.34}   # inside the loop, off the inner lane
   trial_start_s: 3.75   # where `roverbt run parking` trials start (randomised around it), sign in view
 traffic_light:

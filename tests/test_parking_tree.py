@@ -1,0 +1,143 @@
+"""Parking behaviours and tree on a mocked blackboard (TreeHarness), with odometry from a kinematic model."""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+import pytest
+
+from roverbt import keys
+from roverbt.actions.parking import ExecuteParking, LocateParkSign
+from roverbt.config import Config
+from roverbt.hardware.sim.kinematics import Vehicle
+from roverbt.modes import Mode
+from roverbt.perception.park_sign import SignSighting
+from roverbt.planning.geometry import compose, relative
+from roverbt.planning.parking_scenes import default_scene
+from roverbt.stamped import Stamped
+from roverbt.testing import TreeHarness
+from roverbt.trees.parking import shared_planner
+
+STOP = (0.0, 0.0, 0.0)
+
+
+def _executor_mode(slot: str = "perpendicular") -> Mode:
+    def build(robot, config, clock):
+        pc = config.parking
+        return ExecuteParking(robot, clock, pc, shared_planner(robot.kind, slot, 1.0), default_scene(slot),
+                              wait=True)
+    return Mode("execute-parking", "test", build, ())
+
+
+def _read(key: keys.Key):
+    client = py_trees.blackboard.Client(name="test-reader")
+    client.register_key(key=key.path, access=py_trees.common.Access.READ)
+    return client.get(key.path) if client.exists(key.path) else None
+
+
+def test_locates_the_sign_from_several_sightings():
+    mode = Mode("locate", "test", lambda robot, config, clock: LocateParkSign(config.parking), ())
+    h = TreeHarness(mode)
+    odom = [0.0]
+
+    def post(h: TreeHarness) -> None:
+        odom[0] += 0.01
+        # The car moves 1 cm a tick along x; the sign stands at (1.0, 0.4) in the odom frame.
+        h.set(keys.ODOMETRY, (odom[0], 0.0, 0.0))
+        h.set(keys.PARK_SIGN, SignSighting(1.0 - odom[0], 0.4, (0, 0, 1, 1)))
+
+    status = h.tick(n=5, before=post)
+    assert status == py_trees.common.Status.RUNNING
+    status = h.tick(n=1, before=post)
+    assert status == py_trees.common.Status.SUCCESS
+    foot = _read(keys.PARKING_SIGN).value
+    assert foot == pytest.approx((1.0, 0.4), abs=1e-9)
+
+
+def test_unplannable_request_fails_with_the_car_stopped():
+    h = TreeHarness(_executor_mode())
+    # The slot is placed so that the car stands inside the parked car beside it.
+    scene = default_scene("perpendicular")
+    inside = scene.obstacles[0]
+    slot_in_odom = relative((inside.cx, inside.cy, 0.0), (0.0, 0.0, 0.0))
+    h.set(keys.PARKING_SLOT, slot_in_odom)
+    h.set(keys.ODOMETRY, (0.0, 0.0, 0.0))
+    h.tick(n=2)
+    assert h.status == py_trees.common.Status.FAILURE
+    assert h.last_command == STOP and all(c == STOP for c in h.commands)
+    assert _read(keys.PARKING_RESULT).value.startswith("failed: bad_request")
+
+
+@pytest.mark.parametrize("chassis", ["mecanum", "ackermann"])
+def test_plans_and_parks_on_odometry(chassis):
+    h = TreeHarness(_executor_mode(), chassis=chassis)
+    scene = default_scene("perpendicular")
+    slot = (2.0, -1.0, 0.3)  # the slot somewhere in the odom frame
+    start = compose(slot, scene.start)
+    car = Vehicle(chassis, *start)
+    h.set(keys.PARKING_SLOT, slot)
+    dt = 1 / 30
+
+    def move(h: TreeHarness) -> None:
+        if h.last_command is not None:
+            car.step(h.last_command, dt)
+        h.set(keys.ODOMETRY, car.pose)
+
+    for _ in range(900):
+        h.tick(dt=dt, before=move)
+        if h.status != py_trees.common.Status.RUNNING:
+            break
+    assert h.status == py_trees.common.Status.SUCCESS
+    assert _read(keys.PARKING_RESULT).value == "parked"
+    assert h.last_command == STOP
+    err = relative(compose(slot, scene.goal), car.pose)
+    assert math.hypot(err[0], err[1]) < 0.02 and abs(math.degrees(err[2])) < 2.0
+
+
+def test_interrupting_the_manoeuvre_stops_the_car():
+    h = TreeHarness(_executor_mode())
+    scene = default_scene("perpendicular")
+    car = Vehicle("mecanum", *scene.start)
+    h.set(keys.PARKING_SLOT, (0.0, 0.0, 0.0))
+    dt = 1 / 30
+
+    def move(h: TreeHarness) -> None:
+        if h.last_command is not None:
+            car.step(h.last_command, dt)
+        h.set(keys.ODOMETRY, car.pose)
+
+    h.tick(n=30, dt=dt, before=move)
+    assert h.status == py_trees.common.Status.RUNNING and h.last_command != STOP
+    h.shutdown()
+    assert h.last_command == STOP
+
+
+def test_parking_tree_holds_stopped_once_finished():
+    h = TreeHarness("parking")
+    h.set(keys.PARKING_RESULT, Stamped("parked", 0.0))
+    h.tick(n=3)
+    assert h.tip == "Hold stopped" and h.last_command == STOP
+
+
+def test_parking_tree_searches_along_the_lane():
+    from roverbt.testing import lane_estimate
+
+    h = TreeHarness("parking", parking={"search_speed_m_s": 0.12})
+    h.tick(n=3, before=lambda h: (h.set(keys.LANE, lane_estimate(seen_at=h.now)),
+                                  h.set(keys.ODOMETRY, (0.0, 0.0, 0.0))))
+    assert h.last_command[0] == pytest.approx(0.12)
+    assert "Locate park sign" in [b.name for b in h.root.iterate() if b.status == py_trees.common.Status.RUNNING]
+
+
+def test_config_defaults_match_the_world():
+    """The sign-to-slot offsets in the config are the default world's geometry."""
+    from roverbt.hardware.sim.world import load_world
+
+    world = load_world()
+    sign = next(p for p in world.props_of("sign") if p["kind"] == "park")
+    pc = Config().parking
+    for kind, offset in (("parallel", pc.parallel_from_sign), ("perpendicular", pc.perpendicular_from_sign)):
+        slot = world.parking[kind]
+        assert slot["s"] - sign["s"] == pytest.approx(offset[0])
+        assert slot["lateral"] - sign["lateral"] == pytest.approx(offset[1])
