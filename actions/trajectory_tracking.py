@@ -22,6 +22,7 @@ class TrackingGains:
         k_along: along-track position gain, 1/s.
         k_lateral: lateral gain (Mecanum: 1/s; unicycle: 1/m^2 scaled by the reference speed).
         k_heading: heading gain (1/s for Mecanum and tank in place; per metre for the unicycle law).
+        k_spin: heading gain of a tank turning on the spot, 1/s.
         max_speed: |v| cap of the command, m/s.
         max_yaw_rate: |wz| cap of the command, rad/s.
     """
@@ -29,6 +30,7 @@ class TrackingGains:
     k_along: float = 2.0
     k_lateral: float = 30.0
     k_heading: float = 8.0
+    k_spin: float = 3.0
     max_speed: float = 0.4
     max_yaw_rate: float = 1.5
 
@@ -68,9 +70,11 @@ def track(traj: Trajectory, t: float, pose: Pose, gains: TrackingGains | None = 
     ex, ey, eth = c * dx + s * dy, -s * dx + c * dy, wrap(ref_pose[2] - me[2])
     v_r = vx_r
     v = v_r * math.cos(eth) + g.k_along * ex
-    wz = w_r + v_r * g.k_lateral * ey + abs(v_r) * g.k_heading * math.sin(eth)
+    # A tank can also turn on the spot, so its heading is corrected even where the reference stands still.
+    spin = g.k_spin if model.kind == "tank" else 0.0
+    wz = w_r + v_r * g.k_lateral * ey + (abs(v_r) * g.k_heading + spin) * math.sin(eth)
     if model.kind == "tank" and not moving:
-        wz = g.k_heading * eth  # a tank can square up on the spot
+        wz = g.k_heading * eth
     return _cap(v, 0.0, wz, g)
 
 

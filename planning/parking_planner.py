@@ -122,7 +122,7 @@ class ParkingPlanner:
         n_ph = len(self.phases)
         per = n // n_ph
         T = ca.SX.sym("T", n_ph)  # noqa: N806 - one duration per phase
-        p = ca.SX.sym("p", 7 + 5 * self.n_obstacles)  # start, goal, clearance, obstacles
+        p = ca.SX.sym("p", 6 + 6 * self.n_obstacles)  # start, goal, then per obstacle: rectangle and clearance
         xs = ca.SX.sym("xs", nx)
         us = ca.SX.sym("us", nu)
         f = ca.Function("f", [xs, us], [m.dynamics(xs, us)])
@@ -144,7 +144,7 @@ class ParkingPlanner:
         ubg += [0.0] * n_eq
         ref = -m.ref_offset  # body points are given relative to the chassis centre
         pw = SUPERELLIPSE_POWER
-        hl, hw, cl = self.length / 2, self.width / 2, p[6]
+        hl, hw = self.length / 2, self.width / 2
         body_pts = [(hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw)]
         for k in range(n + 1):
             th = X[2, k]
@@ -152,7 +152,8 @@ class ParkingPlanner:
             bx = X[0, k] + ref * c
             by = X[1, k] + ref * s
             for j in range(self.n_obstacles):
-                o = p[7 + 5 * j: 12 + 5 * j]
+                o = p[6 + 6 * j: 12 + 6 * j]
+                cl = o[5]
                 co, so = ca.cos(o[4]), ca.sin(o[4])
                 # The car's corners and edge midpoints stay outside the obstacle (grown by the clearance)...
                 for px, py in body_pts:
@@ -314,7 +315,6 @@ class ParkingPlanner:
         self.check_request(start, goal, obstacles)
         s_ref, g_ref = self._ref_pose(start), self._ref_pose(goal)
         g_ref = (g_ref[0], g_ref[1], s_ref[2] + wrap(g_ref[2] - s_ref[2]))
-        obstacle_params = np.concatenate([o.as_params() for o in obstacles]) if obstacles else np.zeros(0)
         attempts = []
         if warm and self._last is not None:
             attempts.append(("warm", self._last["x"], self._last["lam_g"], self._last["lam_x"]))
@@ -326,12 +326,18 @@ class ParkingPlanner:
                              None))
         started = time.perf_counter()
         last_status = ""
-        clearance = self.clearance
+        n_obs = len(obstacles)
+        clearance = np.full(n_obs, self.clearance)
+        # The slot bounds how much room a plan can keep from each obstacle: never ask for more than the
+        # goal itself has.
+        body_goal = footprint(goal, self.length, self.width)
+        room = np.array([_room(body_goal, [o]) for o in obstacles])
         tries = 0
         while attempts and time.perf_counter() - started < 3 * self.cap_s:
             name, x0, lam_g, lam_x = attempts.pop(0)
             tries += 1
-            p = np.concatenate([s_ref, g_ref, [clearance], obstacle_params])
+            params = [np.concatenate([o.as_params(), [c]]) for o, c in zip(obstacles, clearance, strict=True)]
+            p = np.concatenate([s_ref, g_ref, *params])
             kwargs = {"x0": x0, "p": p, "lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
             solver = self._solver
             if lam_g is not None:
@@ -344,12 +350,22 @@ class ParkingPlanner:
                 continue
             w = np.asarray(sol["x"]).ravel()
             traj = self._unpack(w)
-            if first_contact(traj, obstacles, self.length, self.width, margin=VERIFY_MARGIN_M) is not None:
-                # The smooth obstacle shapes are rounded at the corners: keep more distance and re-solve
-                # from this solution.
-                clearance += 0.015
-                last_status = "contact between nodes"
+            # The smooth obstacle shapes are rounded at the corners, and constraints hold only at the
+            # nodes: check the exact footprint densely, and re-solve with more clearance from the
+            # obstacles it comes too close to (as far as the slot allows).
+            margins = np.minimum(VERIFY_MARGIN_M, np.maximum(room - 0.005, 0.0))
+            close = [j for j, o in enumerate(obstacles)
+                     if first_contact(traj, [o], self.length, self.width, margin=float(margins[j])) is not None]
+            widen = [j for j in close if clearance[j] + 0.01 <= room[j]]
+            touches = first_contact(traj, obstacles, self.length, self.width) is not None
+            if widen:
+                for j in widen:
+                    clearance[j] = min(clearance[j] + 0.015, room[j] - 0.002)
+                last_status = "too close to an obstacle between nodes"
                 attempts.insert(0, ("clearer", w, np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel()))
+                continue
+            if touches:
+                last_status = "contact between nodes"
                 continue
             self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel()}
             return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
@@ -376,3 +392,11 @@ def first_contact(traj: Trajectory, obstacles: list[Rect], length: float, width:
         if any(overlap(body, o, margin) for o in obstacles):
             return float(t)
     return None
+
+
+def _room(body: Rect, obstacles: list[Rect], limit: float = 0.1, step: float = 0.0025) -> float:
+    """Distance (to ``step``, at most ``limit``) from ``body`` to the nearest obstacle."""
+    d = 0.0
+    while d < limit and not any(overlap(body, o, d + step) for o in obstacles):
+        d += step
+    return d
