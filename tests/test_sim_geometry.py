@@ -28,7 +28,9 @@ def test_default_world_fits_the_vendor_mat(world):
         assert p[:, 0].min() > 0 and p[:, 0].max() < 4.0 and p[:, 1].min() > 0 and p[:, 1].max() < 3.0
     assert {p["type"] for p in world.props} == {"crosswalk", "traffic_light", "sign"}
     assert {p["kind"] for p in world.props_of("sign")} == {"go", "right", "park"}
-    assert {s["kind"] for s in world.parking["slots"]} == {"parallel", "perpendicular"}
+    for kind in ("parallel", "perpendicular"):
+        x, y, _ = world.slot_frame(kind)
+        assert 0 < x < 4.0 and 0 < y < 3.0
 
 
 @settings(max_examples=200, deadline=None)
