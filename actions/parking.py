@@ -235,6 +235,9 @@ class ExecuteParking(py_trees.behaviour.Behaviour):
             self._future = None  # a plan still being computed is dropped
             self.robot.stop(self)
 
+    def shutdown(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
 
 class TimedManoeuvre(py_trees.behaviour.Behaviour):
     """Open-loop steps ``(seconds, (vx, vy, wz))`` in order, then stop: the vendor's way of parking."""
