@@ -25,6 +25,8 @@ from roverbt.planning.parking_planner import ParkingPlanner, PlanningError, Plan
 from roverbt.planning.parking_scenes import ParkingScene
 from roverbt.stamped import Stamped
 
+MAX_ODOMETRY_LAG_S = 0.05  # a sighting is placed by an odometry pose at most this far from its frame's time
+
 
 def _get(bb, key: keys.Key):
     return bb.get(key.path) if bb.exists(key.path) else None
@@ -45,18 +47,25 @@ class LocateParkSign(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.PARKING_SIGN.path, access=Access.WRITE)
         self._points: list[tuple[float, float]] = []
         self._last_stamp: float | None = None
+        self._odometry: list[tuple[float, Pose]] = []
 
     def initialise(self) -> None:
         self._points = []
         self._last_stamp = None
+        self._odometry: list[tuple[float, Pose]] = []
 
     def update(self) -> Status:
         sighting, odom = _get(self.bb, keys.PARK_SIGN), _get(self.bb, keys.ODOMETRY)
-        if sighting is not None and sighting.value is not None and odom is not None and \
-                sighting.stamp != self._last_stamp and abs(sighting.stamp - odom.stamp) < 1e-6:
-            self._last_stamp = sighting.stamp
-            x, y, _ = compose(odom.value, (sighting.value.x_m, sighting.value.y_m, 0.0))
-            self._points.append((x, y))
+        if odom is not None and (not self._odometry or odom.stamp > self._odometry[-1][0]):
+            self._odometry = [*self._odometry[-60:], (odom.stamp, odom.value)]
+        if sighting is not None and sighting.value is not None and sighting.stamp != self._last_stamp \
+                and self._odometry:
+            # Place the sighting by the odometry pose nearest to the frame's time (the same tick in lockstep).
+            stamp, pose = min(self._odometry, key=lambda item: abs(item[0] - sighting.stamp))
+            if abs(stamp - sighting.stamp) <= MAX_ODOMETRY_LAG_S:
+                self._last_stamp = sighting.stamp
+                x, y, _ = compose(pose, (sighting.value.x_m, sighting.value.y_m, 0.0))
+                self._points.append((x, y))
         n = len(self._points)
         self.feedback_message = f"{n}/{self.config.sightings} sightings"
         if n < self.config.sightings:
@@ -75,11 +84,13 @@ class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
     over the last lane observations (the car is on the straight beside the slot by then).
     """
 
-    def __init__(self, config: ParkingConfig, slot_kind: str, name: str = "Reach manoeuvre start") -> None:
+    def __init__(self, config: ParkingConfig, slot_kind: str, approach_m: float | None = None,
+                 name: str = "Reach manoeuvre start") -> None:
         super().__init__(name)
         self.config = config
         self.offset = config.parallel_from_sign if slot_kind == "parallel" else config.perpendicular_from_sign
-        self.approach = config.parallel_approach_m if slot_kind == "parallel" else config.perpendicular_approach_m
+        default = config.parallel_approach_m if slot_kind == "parallel" else config.perpendicular_approach_m
+        self.approach = default if approach_m is None else approach_m
         self.bb = self.attach_blackboard_client(name=name)
         for key in (keys.PARKING_SIGN, keys.ODOMETRY, keys.LANE):
             self.bb.register_key(key=key.path, access=Access.READ)
@@ -289,3 +300,16 @@ class RecordParkingResult(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         self.bb.set(keys.PARKING_RESULT.path, Stamped(self.result, self.clock.now()), overwrite=True)
         return Status.SUCCESS
+
+
+def script_displacement(chassis: str, steps: list[tuple[float, tuple[float, float, float]]]) -> Pose:
+    """Where a timed script takes an ideal car of ``chassis`` from (0, 0, 0): (x forward, y left, yaw)."""
+    from roverbt.hardware.sim.kinematics import Vehicle
+
+    car, dt = Vehicle(chassis), 0.01
+    for duration, command in steps:
+        for _ in range(int(round(duration / dt))):
+            car.step(command, dt)
+    for _ in range(100):
+        car.step((0.0, 0.0, 0.0), dt)
+    return car.pose

@@ -230,7 +230,7 @@ def _run_lockstep(args: argparse.Namespace, mode, config: Config, show_view: boo
 
 
 def _run_realtime(args, mode, config: Config, camera, chassis, show_view: bool, title: str,
-                  extra_threads=(), extra_summary=None) -> dict[str, Any]:
+                  extra_threads=(), extra_summary=None, odometry=None) -> dict[str, Any]:
     from roverbt.realtime import RealtimeRunner
     from roverbt.session import TreeSession
     from roverbt.watchdog import ChassisWatchdog
@@ -239,7 +239,7 @@ def _run_realtime(args, mode, config: Config, camera, chassis, show_view: bool, 
     watchdog = ChassisWatchdog(chassis, clock.now, config.safety.watchdog_timeout_s)
     robot = Robot(watchdog, kind=args.chassis)
     session = TreeSession(mode, robot, config, clock)
-    runner = RealtimeRunner(session, camera, watchdog, config.runner.tick_hz, clock.now)
+    runner = RealtimeRunner(session, camera, watchdog, config.runner.tick_hz, clock.now, odometry)
     recorder = Recorder(args.record) if args.record else None
     view = None
     if show_view:
@@ -297,7 +297,7 @@ def _run_sim_realtime(args, mode, config: Config, show_view: bool) -> dict[str, 
     try:
         return _run_realtime(args, mode, config, SimCamera(car, clock.now), car.chassis, show_view,
                              f"roverbt run {mode.name} ({args.chassis}, simulator, real time)", (stepper,),
-                             sim_summary)
+                             sim_summary, odometry=lambda: car.odometry)
     finally:
         stepper.stop_event.set()
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from roverbt import keys
 from roverbt.hardware.protocols import Camera
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog, WatchdogThread
@@ -55,15 +56,17 @@ class RealtimeRunner:
         watchdog: the chassis watchdog wrapping the real chassis.
         tick_hz: tick rate.
         now: the clock the session's behaviours use (wall time).
+        odometry: the robot's odometry pose, read and posted before every tick (None: no odometry).
     """
 
     def __init__(self, session: TreeSession, camera: Camera, watchdog: ChassisWatchdog, tick_hz: float,
-                 now: Callable[[], float]) -> None:
+                 now: Callable[[], float], odometry: Callable[[], tuple[float, float, float]] | None = None) -> None:
         self.session = session
         self.camera = camera
         self.watchdog = watchdog
         self.period = 1.0 / tick_hz
         self.now = now
+        self.odometry = odometry
         self.stop_event = threading.Event()
         self.errors: list[str] = []
         self.ticks = 0
@@ -133,6 +136,8 @@ class RealtimeRunner:
             while not self.stop_event.is_set():
                 if duration_s is not None and time.monotonic() - started >= duration_s:
                     break
+                if self.odometry is not None:
+                    self.session.inbox.post(keys.ODOMETRY, self.odometry(), self.now())
                 self.session.tick()
                 self.ticks += 1
                 if on_tick is not None:

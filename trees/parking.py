@@ -19,6 +19,7 @@ from roverbt.actions.parking import (
     RecordParkingResult,
     SettleStopped,
     TimedManoeuvre,
+    script_displacement,
     vendor_parking_steps,
 )
 from roverbt.clock import Clock
@@ -51,7 +52,11 @@ def create_parking_subtree(robot: Robot, config: Config, clock: Clock, baseline:
                            wait_for_plan: bool = False) -> py_trees.behaviour.Behaviour:
     """Find the slot, reach the manoeuvre start, stop, park (planned or the vendor's timed script)."""
     pc = config.parking
+    approach = None
     if baseline == "vendor":
+        # The vendor's trigger is a pixel threshold tuned on its mat; here it is placed so that the script
+        # lands abreast of the slot from the nominal approach (the fairest reading of "the same starts").
+        approach = script_displacement(robot.kind, vendor_parking_steps(robot.kind))[0]
         manoeuvre: py_trees.behaviour.Behaviour = py_trees.composites.Sequence("Vendor manoeuvre", memory=True,
                                                                                children=[
             TimedManoeuvre(robot, clock, vendor_parking_steps(robot.kind), "Timed script"),
@@ -62,7 +67,7 @@ def create_parking_subtree(robot: Robot, config: Config, clock: Clock, baseline:
     return py_trees.composites.Sequence("Park", memory=True, children=[
         _while_following_lane("Find the park sign", robot, config, clock, LocateParkSign(pc)),
         _while_following_lane("Drive to the manoeuvre start", robot, config, clock,
-                              ReachManoeuvreStart(pc, pc.slot)),
+                              ReachManoeuvreStart(pc, pc.slot, approach)),
         SettleStopped(robot, clock),
         manoeuvre,
     ])
