@@ -14,6 +14,7 @@ from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
 from roverbt.hardware.sim.world import World
+from roverbt.planning.geometry import Rect, footprint, overlap
 
 
 class SimChassis:
@@ -70,7 +71,7 @@ class SimCar:
         # Wheel odometry: the true twist with a per-run scale error on each axis, integrated from zero.
         self.odometry_scale = tuple(1.0 + float(self.rng.uniform(-odometry_drift, odometry_drift)) for _ in range(3))
         self.odometry = (0.0, 0.0, 0.0)
-        self.obstacles: list = []
+        self.obstacles: list[Rect] = []  # walls and parked cars the simulator reports contact with
         self.contacts = 0
         self._in_contact = False
         self.chassis = SimChassis()
@@ -115,8 +116,6 @@ class SimCar:
         """Counts each new contact of the car's body with an obstacle (exact rectangle test)."""
         if not self.obstacles:
             return
-        from roverbt.planning.geometry import footprint, overlap
-
         g = self.vehicle.geom
         body = footprint(self.vehicle.pose, g.length_m, g.width_m)
         touching = any(overlap(body, o) for o in self.obstacles)
