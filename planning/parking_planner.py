@@ -386,12 +386,40 @@ class ParkingPlanner:
 
 def first_contact(traj: Trajectory, obstacles: list[Rect], length: float, width: float,
                   step_s: float = 0.05, margin: float = 0.0) -> float | None:
-    """Time at which the car's exact footprint along ``traj`` first comes within ``margin`` of an obstacle, or None."""
-    for t in np.arange(0.0, traj.duration + step_s, step_s):
-        body = footprint(traj.centre_pose(traj.state_at(float(t))), length, width)
-        if any(overlap(body, o, margin) for o in obstacles):
-            return float(t)
-    return None
+    """Time at which the car's exact footprint along ``traj`` first comes within ``margin`` of an obstacle, or None.
+
+    Samples every ``step_s`` seconds; the separating-axis test runs on all samples at once.
+    """
+    times = np.arange(0.0, traj.duration + step_s, step_s)
+    times = np.minimum(times, traj.duration)
+    x = np.interp(times, traj.t, traj.states[:, 0])
+    y = np.interp(times, traj.t, traj.states[:, 1])
+    th = np.interp(times, traj.t, traj.states[:, 2])
+    off = -traj.model.ref_offset
+    cx, cy = x + off * np.cos(th), y + off * np.sin(th)
+    c, s = np.cos(th), np.sin(th)
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [length / 2, width / 2]
+    # Car corners for every sample: (T, 4, 2).
+    car = np.stack([cx[:, None] + c[:, None] * local[:, 0] - s[:, None] * local[:, 1],
+                    cy[:, None] + s[:, None] * local[:, 0] + c[:, None] * local[:, 1]], axis=-1)
+    car_axes = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], axis=1)  # (T, 2, 2)
+    hit = np.zeros(len(times), bool)
+    for o in obstacles:
+        oc = o.corners()
+        oa = np.array([[math.cos(o.yaw), math.sin(o.yaw)], [-math.sin(o.yaw), math.cos(o.yaw)]])
+        separated = np.zeros(len(times), bool)
+        for k in range(2):  # the car's own axes
+            axis = car_axes[:, k, :]
+            pa = np.einsum("tcd,td->tc", car, axis)
+            pb = oc @ axis.T  # (4, T)
+            separated |= (pa.max(1) + margin < pb.min(0)) | (pb.max(0) + margin < pa.min(1))
+        for k in range(2):  # the obstacle's axes
+            pa = car @ oa[k]
+            pb = oc @ oa[k]
+            separated |= (pa.max(1) + margin < pb.min()) | (pb.max() + margin < pa.min(1))
+        hit |= ~separated
+    idx = np.flatnonzero(hit)
+    return float(times[idx[0]]) if len(idx) else None
 
 
 def _room(body: Rect, obstacles: list[Rect], limit: float = 0.1, step: float = 0.0025) -> float:
