@@ -328,6 +328,9 @@ class ParkingPlanner:
         last_status = ""
         n_obs = len(obstacles)
         clearance = np.full(n_obs, self.clearance)
+        if warm and self._last is not None and len(self._last["clearance"]) == n_obs:
+            # A re-plan starts with the clearances its predecessor needed.
+            clearance = np.maximum(clearance, self._last["clearance"])
         # The slot bounds how much room a plan can keep from each obstacle: never ask for more than the
         # goal itself has.
         body_goal = footprint(goal, self.length, self.width)
@@ -362,14 +365,16 @@ class ParkingPlanner:
                 for j in widen:
                     clearance[j] = min(clearance[j] + 0.015, room[j] - 0.002)
                 last_status = "too close to an obstacle between nodes"
-                attempts.insert(0, ("clearer", w, np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel()))
+                attempts.insert(0, (f"{name}, clearer", w, np.asarray(sol["lam_g"]).ravel(),
+                                    np.asarray(sol["lam_x"]).ravel()))
                 continue
             if touches:
                 last_status = "contact between nodes"
                 continue
-            self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel()}
+            self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
+                          "clearance": clearance.copy()}
             return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
-                              name == "warm", tries)
+                              name.startswith("warm"), tries)
         reason = "timed_out" if "Time" in last_status or "Wall" in last_status else "infeasible"
         raise PlanningError(reason, f"no parking plan found ({last_status or 'no attempt'}) after "
                                     f"{(time.perf_counter() - started) * 1e3:.0f} ms")
