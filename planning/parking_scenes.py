@@ -42,6 +42,9 @@ class ParkingScene:
         ``start`` it is a whole drive-past-and-reverse path of ``intervals + 1`` poses."""
         if chassis == "ackermann" and self.kind == "parallel" and start is not None:
             return two_arc_parallel_path(start, self.goal, intervals)
+        if chassis == "tank" and self.kind == "parallel":
+            # A tank does best from the straight-line guess; drive-past guesses lead it into long spirals.
+            return []
         return self.fallback_via_for(chassis)
 
     def fallback_via_for(self, chassis: str) -> list[Pose]:
