@@ -99,21 +99,21 @@ class LaneDetector:
             if not (0 <= y0 < y1 and 0 <= x0 < x1):
                 raise ValueError(f"ROI {(y0, y1, x0, x1)} must have 0 <= min < max on both axes")
         self.weight_sum = 1.0  # the vendor divides by a fixed 1.0, not by the weights found
-        self._cols = (min(r[2] for r in self.rois), max(r[3] for r in self.rois))
 
     def binary_rows(self, rgb: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
         """Thresholded, eroded and dilated binary image of each merged ROI row span, keyed by (row0, row1).
 
-        Each array covers rows row0..row1 and columns 0..max ROI column; the values equal the vendor's
-        full-frame binary image there.
+        Each array covers rows row0..row1 and columns 0 up to the widest ROI of that span; the values
+        equal the vendor's full-frame binary image there.
         """
         h, w = rgb.shape[:2]
-        c1 = min(w, self._cols[1])
-        c_end = min(w, c1 + _PAD)
         out = {}
         for r0, r1 in _merge_spans([(min(y0, h), min(y1, h)) for y0, y1, *_ in self.rois]):
             if r1 <= r0:
                 continue
+            # Only as many columns as the ROIs in this row span read.
+            c1 = min(w, max(x1 for y0, y1, _, x1, _ in self.rois if y0 < r1 and min(y1, h) > r0))
+            c_end = min(w, c1 + _PAD)
             p0, p1 = max(0, r0 - _PAD), min(h, r1 + _PAD)
             # A contiguous copy first: cvtColor on a strided view is about twice as slow as copy + convert.
             slab = np.ascontiguousarray(rgb[p0:p1, :c_end])

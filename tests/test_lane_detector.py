@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import lane_pose
+from roverbt.config import Config
 from roverbt.hardware.sim.renderer import RenderOptions
 from roverbt.perception.lab_config import LabConfigError, lab_thresholds, load_lab_config
 from roverbt.perception.lane import DEFAULT_ROIS, LaneDetector
@@ -45,12 +46,16 @@ def test_matches_vendor_angle_and_no_line(world, renderer, rng):
     assert agree / found >= 0.95
 
 
-def test_binary_equals_vendor_inside_rois(world, renderer, rng):
-    det = LaneDetector()
-    frame = _frames(world, renderer, rng, 1)[0]
-    full = vendor_binary(frame, det.lo, det.hi)
-    for (r0, r1), band in det.binary_rows(frame).items():
-        np.testing.assert_array_equal(band, full[r0:r1, :band.shape[1]])
+@pytest.mark.parametrize("rois", [DEFAULT_ROIS, Config().lane.rois], ids=["course", "project"])
+def test_binary_equals_vendor_inside_rois(world, renderer, rng, rois):
+    det = LaneDetector(rois=rois)
+    for frame in _frames(world, renderer, rng, 5):
+        full = vendor_binary(frame, det.lo, det.hi)
+        spans = det.binary_rows(frame)
+        for (r0, r1), band in spans.items():
+            np.testing.assert_array_equal(band, full[r0:r1, :band.shape[1]])
+        for y0, y1, _, x1, _ in rois:  # every ROI pixel is covered
+            assert any(r0 <= y0 and y1 <= r1 and x1 <= b.shape[1] for (r0, r1), b in spans.items())
 
 
 def test_no_line_on_blank_frame():
