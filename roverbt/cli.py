@@ -333,7 +333,7 @@ def _run_parking_trials(args: argparse.Namespace, config: Config) -> dict[str, A
         from roverbt.hardware.sim.world import load_world
         from roverbt.parking_plot import save_plot
 
-        save_plot(args.plot, load_world(config.sim.world), config.parking.slot, ours, theirs)
+        save_plot(args.plot, load_world(config.sim.world), config.parking.slot, args.chassis, ours, theirs)
     return summary
 
 

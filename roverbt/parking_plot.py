@@ -7,7 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from roverbt.planning.geometry import compose, footprint
+from roverbt.hardware.chassis_geometry import geometry
+from roverbt.planning.geometry import Rect, compose, footprint
 from roverbt.planning.parking_scenes import default_scene
 
 PX_PER_M = 300
@@ -29,8 +30,9 @@ def check_writable(path: str) -> Path:
     return p
 
 
-def save_plot(path: str, world, slot: str, ours, theirs=None) -> None:
+def save_plot(path: str, world, slot: str, chassis: str, ours, theirs=None) -> None:
     """Draws every trial's executed path (ours black, the vendor's orange) and our planned paths (blue)."""
+    geom = geometry(chassis)
     scene = default_scene(slot)
     frame = world.slot_frame(slot)
     pts = [np.array([compose(frame, (o.cx, o.cy, 0.0))[:2] for o in scene.obstacles])]
@@ -44,8 +46,6 @@ def save_plot(path: str, world, slot: str, ours, theirs=None) -> None:
         xy = np.atleast_2d(xy)
         return np.column_stack([(xy[:, 0] - lo[0]) * PX_PER_M, (hi[1] - xy[:, 1]) * PX_PER_M]).astype(np.int32)
 
-    from roverbt.planning.geometry import Rect
-
     for o in scene.obstacles:
         x, y, yaw = compose(frame, (o.cx, o.cy, o.yaw))
         cv2.fillPoly(img, [px(Rect(x, y, o.half_length, o.half_width, yaw).corners())], _COLORS["obstacle"])
@@ -53,7 +53,7 @@ def save_plot(path: str, world, slot: str, ours, theirs=None) -> None:
     length, width = world.slot_size(slot)
     along, across = (length, width) if slot == "parallel" else (width, length)
     cv2.polylines(img, [px(footprint(frame, along, across).corners())], True, _COLORS["slot"], 2)
-    cv2.polylines(img, [px(footprint(goal, 0.32, 0.26).corners())], True, _COLORS["goal"], 1)
+    cv2.polylines(img, [px(footprint(goal, geom.length_m, geom.width_m).corners())], True, _COLORS["goal"], 1)
     for results, color in ((theirs or [], _COLORS["vendor"]), (ours, _COLORS["ours"])):
         for r in results:
             for plan in r.planned_paths if color == _COLORS["ours"] else []:
