@@ -43,7 +43,7 @@ class FollowLane(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.LANE.path, access=Access.READ)
 
     def update(self) -> Status:
-        obs = self.bb.get(keys.LANE.path) if self.bb.exists(keys.LANE.path) else None
+        obs = keys.read(self.bb, keys.LANE)
         lane = None if obs is None else obs.value
         cfg = self.config
         target = None if lane is None else lane.centre_point(self.pivot + cfg.lookahead_m, cfg.line_offset_m)
@@ -83,7 +83,7 @@ class BrakeToStop(py_trees.behaviour.Behaviour):
         self._start = self.robot.last_motion
 
     def update(self) -> Status:
-        obs = self.bb.get(keys.LANE.path) if self.bb.exists(keys.LANE.path) else None
+        obs = keys.read(self.bb, keys.LANE)
         last_seen = None if obs is None else obs.value.last_seen
         if last_seen is None:
             remaining = 0.0

@@ -17,7 +17,7 @@ class _LaneCondition(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.LANE.path, access=Access.READ)
 
     def lane(self):  # -> Stamped[LaneEstimate] | None
-        return self.bb.get(keys.LANE.path) if self.bb.exists(keys.LANE.path) else None
+        return keys.read(self.bb, keys.LANE)
 
 
 class LaneVisible(_LaneCondition):

@@ -8,6 +8,7 @@ each tick, so the tree sees one consistent snapshot. Behaviours register READ ac
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,11 @@ SAFETY_STOP = Key("/safety/stop_reason", "str | None", "why the safety layer sto
 
 ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, PARK_SIGN, POSE, HANDS, FACE, ODOMETRY, COMMAND,
                              PARKING_SIGN, PARKING_SLOT, PARKING_RESULT, SAFETY_STOP)
-BY_PATH: dict[str, Key] = {k.path: k for k in ALL_KEYS}
+
+
+def read(client: Any, key: Key) -> Any:
+    """The stamped value of ``key`` through a blackboard client with READ access, or None when it is unset."""
+    return client.get(key.path) if client.exists(key.path) else None
 
 
 def namespace(key: Key | str) -> str:
