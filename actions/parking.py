@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import math
-from collections.abc import Callable
 
 import numpy as np
 import py_trees
@@ -26,10 +25,6 @@ from roverbt.planning.parking_scenes import ParkingScene
 from roverbt.stamped import Stamped
 
 MAX_ODOMETRY_LAG_S = 0.05  # a sighting is placed by an odometry pose at most this far from its frame's time
-
-
-def _get(bb, key: keys.Key):
-    return bb.get(key.path) if bb.exists(key.path) else None
 
 
 class LocateParkSign(py_trees.behaviour.Behaviour):
@@ -55,7 +50,7 @@ class LocateParkSign(py_trees.behaviour.Behaviour):
         self._odometry: list[tuple[float, Pose]] = []
 
     def update(self) -> Status:
-        sighting, odom = _get(self.bb, keys.PARK_SIGN), _get(self.bb, keys.ODOMETRY)
+        sighting, odom = keys.read(self.bb, keys.PARK_SIGN), keys.read(self.bb, keys.ODOMETRY)
         if odom is not None and (not self._odometry or odom.stamp > self._odometry[-1][0]):
             self._odometry = [*self._odometry[-60:], (odom.stamp, odom.value)]
         if sighting is not None and sighting.value is not None and sighting.stamp != self._last_stamp \
@@ -101,7 +96,7 @@ class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
         self._headings = []
 
     def update(self) -> Status:
-        foot, odom, lane = _get(self.bb, keys.PARKING_SIGN), _get(self.bb, keys.ODOMETRY), _get(self.bb, keys.LANE)
+        foot, odom, lane = (keys.read(self.bb, k) for k in (keys.PARKING_SIGN, keys.ODOMETRY, keys.LANE))
         if foot is None or odom is None:
             self.feedback_message = "no sign position or odometry"
             return Status.FAILURE
@@ -168,7 +163,6 @@ class ExecuteParking(py_trees.behaviour.Behaviour):
         self.executed: list[Pose] = []
         self._t0 = 0.0
         self._replans = 0
-        self.on_plan: Callable[[PlanResult], None] | None = None
 
     def _slot_pose(self, odom: Pose) -> Pose:
         slot = self.bb.get(keys.PARKING_SLOT.path).value
@@ -185,7 +179,7 @@ class ExecuteParking(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self.plans, self.executed, self._replans = [], [], 0
         self._trajectory = None
-        odom = _get(self.bb, keys.ODOMETRY)
+        odom = keys.read(self.bb, keys.ODOMETRY)
         if odom is None or not self.bb.exists(keys.PARKING_SLOT.path):
             self._future = None
             return
@@ -198,7 +192,7 @@ class ExecuteParking(py_trees.behaviour.Behaviour):
         return status
 
     def update(self) -> Status:
-        odom = _get(self.bb, keys.ODOMETRY)
+        odom = keys.read(self.bb, keys.ODOMETRY)
         if odom is None or not self.bb.exists(keys.PARKING_SLOT.path):
             return self._finish("failed: no slot or odometry", Status.FAILURE)
         pose = self._slot_pose(odom.value)
@@ -213,8 +207,6 @@ class ExecuteParking(py_trees.behaviour.Behaviour):
             except PlanningError as exc:
                 return self._finish(f"failed: {exc.reason}: {exc}", Status.FAILURE)
             self.plans.append(result)
-            if self.on_plan is not None:
-                self.on_plan(result)
             self._trajectory = result.trajectory
             self._t0 = self.clock.now()
         traj = self._trajectory

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from typing import TextIO
 
@@ -32,6 +31,3 @@ class RecordingChassis:
     def last_command(self) -> tuple[float, float, float] | None:
         return self.log[-1][1:] if self.log else None
 
-
-def printing_chassis(now: Callable[[], float]) -> RecordingChassis:
-    return RecordingChassis(now, echo=sys.stderr)

@@ -61,9 +61,6 @@ class Trajectory:
         off = -self.model.ref_offset
         return x + off * math.cos(th), y + off * math.sin(th), th
 
-    def centre_path(self) -> np.ndarray:
-        return np.array([self.centre_pose(s)[:2] for s in self.states])
-
     @property
     def reverses(self) -> bool:
         v = self.states[:, 3]

@@ -157,7 +157,7 @@ def _tick_record(tick: int, t: float, session, command, truth: dict[str, Any] | 
     return record
 
 
-def _view_values(session, extra: dict[str, Any]) -> dict[str, Any]:
+def _view_values(extra: dict[str, Any]) -> dict[str, Any]:
     values: dict[str, Any] = {}
     for path, item in blackboard_snapshot().items():
         values[path] = item["value"]
@@ -213,7 +213,7 @@ def _run_lockstep(args: argparse.Namespace, mode, config: Config, show_view: boo
             recorder.write(_tick_record(r.ticks, r.clock.now(), r.session, r.robot.last_command, r.car.truth()))
         if view is not None:
             m = r.car.metrics
-            view.update(r.session.root, r.ticks, _view_values(r.session, {
+            view.update(r.session.root, r.ticks, _view_values({
                 "sim time (s)": f"{r.clock.now():.1f}", "laps": f"{m.lap_fraction:.2f}",
                 "cross-track (m)": f"{m.cross_track:+.3f}", "departures": m.departures}))
 
@@ -252,7 +252,7 @@ def _run_realtime(args, mode, config: Config, camera, chassis, show_view: bool, 
         if recorder is not None:
             recorder.write(_tick_record(r.ticks, clock.now() - t0, session, robot.last_command, None))
         if view is not None:
-            view.update(session.root, r.ticks, _view_values(session, {"frames": r.frames}))
+            view.update(session.root, r.ticks, _view_values({"frames": r.frames}))
 
     duration = args.duration
     if duration is None and args.ticks is not None:

@@ -74,7 +74,3 @@ class LaneMetrics:
     @property
     def cross_track_max(self) -> float:
         return self._max_abs
-
-    @property
-    def off_lane(self) -> bool:
-        return self._departed

@@ -105,13 +105,6 @@ class Track:
             y = cy - side * seg.radius * math.cos(h)
         return x - lateral * math.sin(h), y + lateral * math.cos(h), h
 
-    def curvature_at(self, s: float) -> float:
-        s = s % self.length
-        for seg in self.segments:
-            if s < seg.s0 + seg.length:
-                return (math.copysign(1.0 / seg.radius, seg.angle)) if seg.is_arc else 0.0
-        return 0.0
-
     def sample(self, step: float, lateral: float = 0.0) -> np.ndarray:
         """Points (N, 2) along the path every ``step`` metres, offset ``lateral`` to the left."""
         n = max(8, int(math.ceil(self.length / step)))
