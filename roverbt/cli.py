@@ -12,6 +12,14 @@ from typing import Any, NoReturn
 import py_trees
 import yaml
 
+from roverbt.cli_detector import (
+    InputError,
+    add_dataset_parser,
+    add_detector_parsers,
+    cmd_dataset,
+    cmd_detect,
+    cmd_eval_detector,
+)
 from roverbt.clock import SimClock, WallClock
 from roverbt.config import Config, ConfigError, load_config
 from roverbt.hardware.chassis_geometry import CHASSIS_TYPES
@@ -23,12 +31,14 @@ from roverbt.lockstep import LockstepRunner, StopAfter
 from roverbt.modes import MODES, UnknownModeError, get_mode
 from roverbt.parking_plot import PlotError
 from roverbt.perception.lab_config import LabConfigError
+from roverbt.perception.object_detector import ModelError
+from roverbt.perception.yolo_dataset import DatasetError
 from roverbt.planning.parking_scenes import SLOT_KINDS
 from roverbt.recorder import Recorder, RecorderError
 from roverbt.session import blackboard_snapshot
 
 USAGE_ERRORS = (ConfigError, LabConfigError, WorldError, UnknownModeError, RecorderError, CameraOpenError,
-                PlotError)
+                PlotError, ModelError, DatasetError, InputError)
 MAX_SPEED_M_S = 0.6
 
 
@@ -106,6 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     parking.add_argument("--baseline", choices=("vendor",),
                          help="also run the vendor's timed manoeuvre from the same starts")
     parking.add_argument("--plot", metavar="FILE", help="save a picture of the slot and the paths (PNG)")
+    add_dataset_parser(sub, _int_at_least)
+    add_detector_parsers(sub, _int_at_least)
     return parser
 
 
@@ -360,6 +372,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_config()
         if args.command == "tree":
             return cmd_tree(args)
+        if args.command == "dataset":
+            return cmd_dataset(args)
+        if args.command == "detect":
+            return cmd_detect(args)
+        if args.command == "eval-detector":
+            return cmd_eval_detector(args)
         return cmd_run(args)
     except (UsageError, *USAGE_ERRORS) as exc:
         print(f"roverbt: error: {exc}", file=sys.stderr)

@@ -110,6 +110,33 @@ class ParkingConfig:
     heading_tolerance_deg: float = 1.0
 
 
+def _box_bottom_heights() -> dict[str, float]:
+    return {"go": 0.12, "right": 0.12, "park": 0.12, "red": 0.18, "green": 0.18, "crosswalk": 0.0}
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The road-object detector (onnxruntime).
+
+    Attributes:
+        model: ONNX file (ours or a YOLOv5 / YOLOv8 / YOLO11 export); None uses models/road_detector.onnx.
+        names: class-names file (a data.yaml, or one name per line) for a model without ``names`` metadata.
+        confidence: lowest score a detection may have (the vendor uses 0.75; ours was chosen by evaluation,
+            see models/road_detector.md).
+        iou: NMS overlap above which the weaker box of a class is dropped.
+        threads: onnxruntime intra-op threads.
+        box_bottom_m: height above the ground of each class's box bottom edge, for ground distances: the sign
+            faces' lower edge, the traffic-light housing's lower edge, the crosswalk's near edge.
+    """
+
+    model: str | None = None
+    names: str | None = None
+    confidence: float = 0.5
+    iou: float = 0.45
+    threads: int = 2
+    box_bottom_m: dict[str, float] = field(default_factory=_box_bottom_heights)
+
+
 @dataclass(frozen=True)
 class SafetyConfig:
     """Host-side safety.
@@ -166,6 +193,7 @@ class Config:
     lane: LaneDetectionConfig = field(default_factory=LaneDetectionConfig)
     lane_keeping: LaneKeepingConfig = field(default_factory=LaneKeepingConfig)
     parking: ParkingConfig = field(default_factory=ParkingConfig)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     runner: RunnerConfig = field(default_factory=RunnerConfig)
@@ -220,6 +248,10 @@ def _coerce(value: Any, default: Any, where: str) -> Any:
         if not isinstance(value, list | tuple):
             raise ConfigError(f"{where} must be a list")
         return tuple(tuple(v) if isinstance(v, list) else v for v in value)
+    if isinstance(default, dict):
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where} must be a mapping")
+        return {**default, **{str(k): _coerce(v, next(iter(default.values())), where) for k, v in value.items()}}
     if default is None or isinstance(default, str):
         if value is not None and not isinstance(value, str):
             raise ConfigError(f"{where} must be text")

@@ -25,13 +25,20 @@ class Key:
 
 LANE = Key("/perception/lane", "roverbt.perception.lane_estimate.LaneEstimate",
            "lane line seen in the latest frame: vendor angle, band centres, ground estimate in metres")
-OBJECTS = Key("/perception/objects", "list[Detection]", "objects detected in the latest frame (signs, lights)")
-TRAFFIC_LIGHT = Key("/perception/traffic_light", "str | None", "traffic-light state ahead: 'red', 'green' or None")
+OBJECTS = Key("/perception/objects", "list[roverbt.perception.object_detector.Detection]",
+              "road objects detected in the latest frame (signs, lights, crosswalks), best first")
+TRAFFIC_LIGHT = Key("/perception/traffic_light", "str | None",
+                    "state of the most confident traffic light in the latest frame: 'red', 'green' or None")
+CROSSWALK_DISTANCE = Key("/perception/crosswalk_distance", "float | None",
+                         "forward ground distance (m) to the nearest crosswalk's near edge, None when none is seen")
+RIGHT_SIGN = Key("/perception/right_sign", "roverbt.perception.object_detector.Detection | None",
+                 "the right-turn sign in the latest frame (with its ground position), or None")
 POSE = Key("/perception/pose", "BodyPose | None", "body key points of the nearest person")
 HANDS = Key("/perception/hands", "list[Hand]", "hand key points")
 FACE = Key("/perception/face", "Face | None", "the nearest face")
 PARK_SIGN = Key("/perception/park_sign", "roverbt.perception.park_sign.SignSighting | None",
-                "the park sign in the latest frame: ground position in the car frame, or None")
+                "the park sign in the latest frame: ground position in the car frame, or None (from the "
+                "detector, or the colour-and-shape finder)")
 ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]",
                "wheel-odometry pose (x, y, yaw) in the odom frame (where the run started)")
 PARKING_SIGN = Key("/parking/sign", "tuple[float, float]",
@@ -42,7 +49,8 @@ PARKING_RESULT = Key("/parking/result", "str", "how the parking manoeuvre ended:
 COMMAND = Key("/robot/command", "tuple[float, float, float]", "the chassis command (vx, vy, wz) last sent")
 SAFETY_STOP = Key("/safety/stop_reason", "str | None", "why the safety layer stopped the car, None when it did not")
 
-ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, PARK_SIGN, POSE, HANDS, FACE, ODOMETRY, COMMAND,
+ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, CROSSWALK_DISTANCE, RIGHT_SIGN, PARK_SIGN, POSE, HANDS, FACE,
+                             ODOMETRY, COMMAND,
                              PARKING_SIGN, PARKING_SLOT, PARKING_RESULT, SAFETY_STOP)
 
 

@@ -109,7 +109,7 @@ class RealtimeRunner:
             if item is None:
                 continue
             frame, stamp = item
-            self.session.inbox.post(key, worker.process(frame, stamp), stamp)
+            self.session.post(key, worker.process(frame, stamp), stamp)
             self.worker_results += 1
 
     def start_threads(self) -> None:

@@ -38,7 +38,16 @@ class TreeSession:
     def perceive(self, frame: np.ndarray, stamp: float) -> None:
         """Runs every worker on ``frame`` in-line and posts the results (lockstep)."""
         for key, worker in self.workers:
-            self.inbox.post(key, worker.process(frame, stamp), stamp)
+            self.post(key, worker.process(frame, stamp), stamp)
+
+    def post(self, key: keys.Key, result: Any, stamp: float) -> None:
+        """Posts a worker's result under its key, or, for a result with ``entries()``, each entry under its own."""
+        entries = getattr(result, "entries", None)
+        if entries is None:
+            self.inbox.post(key, result, stamp)
+            return
+        for k, value in entries().items():
+            self.inbox.post(k, value, stamp)
 
     def tick(self) -> None:
         self.tree.tick()

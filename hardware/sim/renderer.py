@@ -87,12 +87,14 @@ class Renderer:
         world: the loaded world.
         camera: intrinsics and mount.
         resolution_m: ground texture resolution (metres per pixel).
+        ground: an already painted texture of the same world (renderers for several cameras share one).
     """
 
-    def __init__(self, world: World, camera: CameraModel, resolution_m: float = 0.002) -> None:
+    def __init__(self, world: World, camera: CameraModel, resolution_m: float = 0.002,
+                 ground: GroundTexture | None = None) -> None:
         self.world = world
         self.camera = camera
-        self.ground: GroundTexture = paint_ground(world, resolution_m)
+        self.ground: GroundTexture = ground or paint_ground(world, resolution_m)
         self._floor = tuple(int(v) for v in world.colors["floor"])
         self._backdrop = np.array(world.colors["backdrop"], np.uint8)
         self._first_row = max(0, min(camera.height, int(math.floor(camera.horizon_row() + 2.0))))
@@ -186,16 +188,25 @@ class Renderer:
         for i in sorted(np.flatnonzero(visible), key=lambda j: -depth[j].mean()):
             _paste(frame, boards[i].sprite, px[i])
 
-    def prop_pixels(self, prop: dict, pose: tuple[float, float, float]) -> np.ndarray | None:
-        """Image corners (4, 2) of an upright prop's face (TL, TR, BR, BL) seen from ``pose``; None if behind."""
+    def prop_face(self, prop: dict) -> Billboard | None:
+        """The face of an upright prop (a sign's plate, the light's housing) as a billboard; None for others."""
         for p, board in self._static:
             if p is prop:
                 face_h = self._face_heights[id(prop)]
-                face = Billboard(board.x, board.y, board.yaw, board.height - face_h, board.width, face_h,
-                                 board.sprite)
-                px, depth = self._project(face.corners()[None], pose)
-                return None if depth.min() < 0.05 else px[0]
+                return Billboard(board.x, board.y, board.yaw, board.height - face_h, board.width, face_h, board.sprite)
         return None
+
+    def project(self, points: np.ndarray, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (..., 2) and depths (...) of world points (..., 3) seen from ``pose``."""
+        return self._project(points, pose)
+
+    def prop_pixels(self, prop: dict, pose: tuple[float, float, float]) -> np.ndarray | None:
+        """Image corners (4, 2) of an upright prop's face (TL, TR, BR, BL) seen from ``pose``; None if behind."""
+        face = self.prop_face(prop)
+        if face is None:
+            return None
+        px, depth = self._project(face.corners()[None], pose)
+        return None if depth.min() < 0.05 else px[0]
 
 
 def _paste(frame: np.ndarray, sprite: np.ndarray, dst: np.ndarray) -> None:

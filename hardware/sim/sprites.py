@@ -10,6 +10,9 @@ import numpy as np
 _BLUE = (20, 90, 200)
 _WHITE = (245, 245, 245)
 _SIZE = 128
+_DISC_RADIUS = _SIZE // 2 - 3
+DISC_SIGNS = ("go", "right")  # round plates; the park sign is square
+DISC_FILL = _DISC_RADIUS / (_SIZE / 2)  # the disc's diameter as a share of the face's width
 
 
 def _blank(h: int = _SIZE, w: int = _SIZE) -> np.ndarray:
@@ -29,7 +32,7 @@ def sign_sprite(kind: str) -> np.ndarray:
         cv2.rectangle(img, (4, 4), (_SIZE - 5, _SIZE - 5), (*_BLUE, 255), -1)
         cv2.putText(img, "P", (28, 106), cv2.FONT_HERSHEY_SIMPLEX, 3.4, (*_WHITE, 255), 12, cv2.LINE_AA)
         return img
-    cv2.circle(img, (c, c), c - 3, (*_BLUE, 255), -1, cv2.LINE_AA)
+    cv2.circle(img, (c, c), _DISC_RADIUS, (*_BLUE, 255), -1, cv2.LINE_AA)
     if kind == "go":
         _arrow(img, (c, _SIZE - 22), (c, 20))
     elif kind == "right":
