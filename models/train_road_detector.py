@@ -263,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
             loss.backward()
             opt.step()
             sched.step()
-            sums["loss"] += float(loss) * len(idx)
+            sums["loss"] += loss.item() * len(idx)
             for k, v in parts.items():
                 sums[k] += v * len(idx)
         row = {"epoch": epoch + 1, **{k: round(v / len(images), 4) for k, v in sums.items()},

@@ -70,16 +70,19 @@ def add_detector_parsers(sub: argparse._SubParsersAction, int_at_least) -> None:
 
 def make_detector(args: argparse.Namespace):
     """The detector the config and the command line describe (raises ModelError / ConfigError)."""
+    import dataclasses
+
     from roverbt.config import load_config
-    from roverbt.perception.object_detector import ObjectDetector
+    from roverbt.modes import road_object_worker
 
     config = load_config(args.config)
     dc = config.detector
     conf = dc.confidence if args.conf is None else args.conf
     if not 0.0 <= conf <= 1.0:
         raise InputError(f"--conf {conf} must lie between 0 and 1")
-    return ObjectDetector(args.model or dc.model, args.names or dc.names, conf, dc.iou,
-                          args.threads or dc.threads, config.camera, dc.box_bottom_m)
+    detector = dataclasses.replace(dc, model=args.model or dc.model, names=args.names or dc.names, confidence=conf,
+                                   threads=args.threads or dc.threads)
+    return road_object_worker(dataclasses.replace(config, detector=detector))
 
 
 def _inputs(paths: list[str]) -> list[Path]:

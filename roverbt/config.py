@@ -74,6 +74,8 @@ class ParkingConfig:
     Attributes:
         slot: which slot to park in, ``parallel`` or ``perpendicular``.
         search_speed_m_s: lane-following speed while looking for the park sign.
+        sign_finder: what finds the park sign: ``colour`` (blue square by colour and corners) or ``detector``
+            (the road-object detector's ``park`` boxes, see the ``detector`` section).
         sightings: park-sign sightings averaged before the slot is located.
         sign_face_bottom_m: height of the park sign face's lower edge above the ground.
         sign_face_size_m: side of the square sign face.
@@ -93,6 +95,7 @@ class ParkingConfig:
 
     slot: str = "parallel"
     search_speed_m_s: float = 0.15
+    sign_finder: str = "colour"
     sightings: int = 6
     sign_face_bottom_m: float = 0.12
     sign_face_size_m: float = 0.10

@@ -10,7 +10,7 @@ import py_trees
 
 from roverbt import keys
 from roverbt.clock import Clock
-from roverbt.config import Config
+from roverbt.config import Config, ConfigError
 from roverbt.hardware.robot import Robot
 
 
@@ -44,9 +44,22 @@ def _lane_worker(config: Config) -> Any:
 
 
 def _park_sign_worker(config: Config) -> Any:
+    finder = config.parking.sign_finder
+    if finder == "detector":
+        return road_object_worker(config)
+    if finder != "colour":
+        raise ConfigError(f"parking.sign_finder must be 'colour' or 'detector', not {finder!r}")
     from roverbt.perception.park_sign import ParkSignFinder
 
     return ParkSignFinder(config.camera, config.parking.sign_face_bottom_m, config.lane.lab_config)
+
+
+def road_object_worker(config: Config) -> Any:
+    """The road-object detector as the config describes it; its results post the objects and derived facts."""
+    from roverbt.perception.object_detector import ObjectDetector
+
+    dc = config.detector
+    return ObjectDetector(dc.model, dc.names, dc.confidence, dc.iou, dc.threads, config.camera, dc.box_bottom_m)
 
 
 def _registry() -> dict[str, Mode]:

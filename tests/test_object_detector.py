@@ -113,3 +113,33 @@ def test_unusable_frames_are_skipped_and_counted(tmp_path: Path) -> None:
         assert result.frame_skipped and result.entries() == {}
     assert det.skipped_frames == 5
     assert not det.process(FRAME, 0.0).frame_skipped
+
+
+def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -> None:
+    import py_trees
+
+    from roverbt import keys
+    from roverbt.clock import SimClock
+    from roverbt.config import Config, ConfigError
+    from roverbt.hardware.none import RecordingChassis
+    from roverbt.hardware.robot import Robot
+    from roverbt.modes import get_mode
+    from roverbt.session import TreeSession
+
+    raw = yolov5_rows([(330.0, 200.0, 30.0, 30.0, 0.9, ROAD_CLASSES.index("park"), 0.9),
+                       (500.0, 180.0, 20.0, 40.0, 0.9, ROAD_CLASSES.index("red"), 0.9)])
+    model = constant_model(tmp_path / "m.onnx", raw, names=ultralytics_names())
+    config = Config().with_overrides({"parking": {"sign_finder": "detector"}, "detector": {"model": str(model)}})
+    clock = SimClock()
+    session = TreeSession(get_mode("parking"), Robot(RecordingChassis(clock.now)), config, clock)
+    session.perceive(FRAME, 1.25)
+    session.inbox.commit()
+    storage = py_trees.blackboard.Blackboard.storage
+    sign = storage[keys.PARK_SIGN.path]
+    assert sign.stamp == 1.25 and sign.value.x_m > 0 and sign.value.box == (315, 105, 345, 135)
+    assert storage[keys.TRAFFIC_LIGHT.path].value == "red"
+    assert [d.name for d in storage[keys.OBJECTS.path].value] == ["park", "red"]
+    session.shutdown()
+    bad = Config().with_overrides({"parking": {"sign_finder": "sonar"}})
+    with pytest.raises(ConfigError, match="sign_finder must be 'colour' or 'detector'"):
+        TreeSession(get_mode("parking"), Robot(RecordingChassis(clock.now)), bad, clock)
