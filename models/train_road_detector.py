@@ -22,6 +22,7 @@ import json
 import math
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import cv2
@@ -203,8 +204,10 @@ def export_onnx(net: RoadDetectorNet, names: tuple[str, ...], path: Path, notes:
     wrapped = YoloV5Output(net)
     dummy = torch.zeros(1, 3, *INPUT_SIZE)
     path.parent.mkdir(parents=True, exist_ok=True)
-    torch.onnx.export(wrapped, dummy, str(path), dynamo=False, opset_version=17, input_names=["images"],
-                      output_names=["output0"], do_constant_folding=True)
+    with warnings.catch_warnings():  # the TorchScript exporter announces its own deprecation
+        warnings.simplefilter("ignore")
+        torch.onnx.export(wrapped, dummy, str(path), dynamo=False, opset_version=17, input_names=["images"],
+                          output_names=["output0"], do_constant_folding=True)
     model = onnx.load(str(path))
     meta = {"names": str(dict(enumerate(names))), "imgsz": str(list(INPUT_SIZE)), "stride": str(STRIDE),
             "description": "roverbt road-object detector (YOLOv5 output layout)", **notes}

@@ -124,8 +124,8 @@ class DetectorConfig:
     Attributes:
         model: ONNX file (ours or a YOLOv5 / YOLOv8 / YOLO11 export); None uses models/road_detector.onnx.
         names: class-names file (a data.yaml, or one name per line) for a model without ``names`` metadata.
-        confidence: lowest score a detection may have (the vendor uses 0.75; ours was chosen by evaluation,
-            see models/road_detector.md).
+        confidence: lowest score a detection may have. The vendor uses 0.75; 0.3 was chosen on the validation
+            frames (seed 1) for the shipped model: precision 1.0 at recall 0.988 there (models/road_detector.md).
         iou: NMS overlap above which the weaker box of a class is dropped.
         threads: onnxruntime intra-op threads.
         box_bottom_m: height above the ground of each class's box bottom edge, for ground distances: the sign
@@ -134,7 +134,7 @@ class DetectorConfig:
 
     model: str | None = None
     names: str | None = None
-    confidence: float = 0.5
+    confidence: float = 0.3
     iou: float = 0.45
     threads: int = 2
     box_bottom_m: dict[str, float] = field(default_factory=_box_bottom_heights)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from roverbt.cli import main
+from roverbt.hardware.sim.detection_frames import split_labels
 from roverbt.hardware.sim.prop_boxes import prop_boxes
 from roverbt.hardware.sim.renderer import Renderer
 from roverbt.hardware.sim.world import World
@@ -25,17 +26,18 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
 
 
 def _write_view(path: Path, renderer: Renderer, world: World, s: float, light: str = "red") -> list[str]:
-    """Renders the view from the outer lane at arc length ``s``; returns the classes labelled in it."""
+    """Renders the view from the outer lane at arc length ``s``; returns the classes of the labels in it."""
     pose = world.track.pose_at(s, -0.18)
     cv2.imwrite(str(path), cv2.cvtColor(renderer.render(pose, light), cv2.COLOR_RGB2BGR))
-    return sorted({b.name for b in prop_boxes(renderer, pose, light) if b.visible > 0.9 and b.size[1] > 16})
+    labels, _ = split_labels(prop_boxes(renderer, pose, light))
+    return sorted({b.name for b in labels})
 
 
 def test_detect_lists_the_props_in_a_rendered_frame(tmp_path: Path, capsys, renderer: Renderer, world: World) -> None:
     light = next(p for p in world.props if p["type"] == "traffic_light")
     frame = tmp_path / "approach.png"
     expected = _write_view(frame, renderer, world, light["s"] - 0.9, "green")
-    assert expected == ["crosswalk", "green"]
+    assert expected == ["crosswalk", "green"]  # and, too small to be a label, the go sign far ahead
     code, out, err = _run(capsys, "detect", str(frame), "--json", "--save", str(tmp_path / "annotated"))
     assert code == 0, err
     (result,) = [json.loads(line) for line in out.splitlines()]
