@@ -152,3 +152,34 @@ def test_a_different_camera_mount_moves_the_labels_with_the_picture(world: World
     frame = r.render(pose, "red")
     blue = (frame[:, :, 2] > 150) & (frame[:, :, 0] < 60)
     assert _iou(_mask_box(blue, box.box), box.box) > 0.8
+
+
+def test_traffic_light_can_be_scripted_and_the_detector_sees_each_state(world: World, camera: CameraModel) -> None:
+    from roverbt.hardware.sim.backend import SimCar
+    from roverbt.hardware.sim.world import WorldError
+    from roverbt.perception.object_detector import ObjectDetector
+
+    light = _prop(world, type="traffic_light")
+    car = SimCar(world, "mecanum", camera, start=_pose_before(world, light, 1.0))
+    car.script_light([(0.0, "green"), (2.0, "red"), (5.0, "green")])
+    detector = ObjectDetector()
+    seen = []
+    for t in (0.5, 3.0, 6.0):
+        car.time = t
+        seen.append(detector.process(car.render(), t).traffic_light)
+    assert seen == ["green", "red", "green"]
+    with pytest.raises(WorldError, match="states must be one of"):
+        car.script_light([(0.0, "amber")])
+    with pytest.raises(WorldError, match="times must rise"):
+        car.script_light([(3.0, "red"), (1.0, "green")])
+
+
+def test_a_world_file_can_script_the_light(tmp_path: Path) -> None:
+    from roverbt.hardware.sim.world import default_world_path, load_world
+
+    data = yaml.safe_load(default_world_path().read_text())
+    data["traffic_light"]["script"] = [[0, "green"], [12.5, "red"]]
+    path = tmp_path / "w.yaml"
+    path.write_text(yaml.safe_dump(data))
+    w = load_world(path)
+    assert [w.light_state(t) for t in (0.0, 12.4, 12.5, 100.0)] == ["green", "green", "red", "red"]

@@ -13,7 +13,7 @@ from roverbt.hardware.camera_model import CameraModel
 from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
-from roverbt.hardware.sim.world import World
+from roverbt.hardware.sim.world import World, light_at, light_script
 from roverbt.planning.geometry import Rect, footprint, overlap
 
 
@@ -80,10 +80,17 @@ class SimCar:
         self.metrics = LaneMetrics(world, lane=world.start_lane)
         self.metrics.update(self.vehicle)
         self.time = 0.0
+        self.light_script: tuple[tuple[float, str], ...] = ()
         self._lock = threading.Lock()
 
     def light_state(self) -> str:
+        if self.light_script:
+            return light_at(self.light_script, self.time)
         return self.world.light_state(self.time)
+
+    def script_light(self, script: list[tuple[float, str]]) -> None:
+        """Scripts the traffic light for this run: ``[(time_s, state), ...]`` replaces the world's cycle."""
+        self.light_script = light_script(script, "script_light")
 
     def render(self) -> np.ndarray:
         with self._lock:

@@ -13,6 +13,7 @@ from roverbt.hardware.sim.track import Track
 
 PROP_TYPES = ("crosswalk", "traffic_light", "sign")
 SIGN_KINDS = ("go", "right", "park")
+LIGHT_STATES = ("red", "green")
 
 
 class WorldError(ValueError):
@@ -39,9 +40,13 @@ class World:
     props: list[dict[str, Any]] = field(default_factory=list)
     parking: dict[str, Any] = field(default_factory=dict)
     light_cycle: tuple[float, float] = (6.0, 8.0)
+    light_script: tuple[tuple[float, str], ...] = ()
 
     def light_state(self, t: float) -> str:
-        """State of the timed traffic-light cycle at sim time ``t``: ``"red"`` then ``"green"``."""
+        """The traffic light's state at sim time ``t``: the script's latest entry, else the timed cycle
+        (``"red"`` for ``red_s``, then ``"green"`` for ``green_s``)."""
+        if self.light_script:
+            return light_at(self.light_script, t)
         red, green = self.light_cycle
         return "red" if (t % (red + green)) < red else "green"
 
@@ -76,6 +81,33 @@ class World:
         """(length, width) of a slot: along and across the parked car."""
         slot = self.parking[kind]
         return float(slot["length"]), float(slot["width"])
+
+
+def light_at(script: tuple[tuple[float, str], ...], t: float) -> str:
+    """The state of the last ``(time, state)`` entry at or before ``t`` (the first entry's before it)."""
+    state = script[0][1]
+    for at, s in script:
+        if at <= t:
+            state = s
+    return state
+
+
+def light_script(value: Any, where: str) -> tuple[tuple[float, str], ...]:
+    """A traffic-light script from ``[[time_s, state], ...]`` with times rising and states red / green.
+
+    Raises:
+        WorldError: when the entries are malformed.
+    """
+    try:
+        script = tuple((float(t), str(s)) for t, s in value)
+    except (TypeError, ValueError):
+        raise WorldError(f"{where}: the light script must be a list of [time_s, state] pairs") from None
+    if not script or any(s not in LIGHT_STATES for _, s in script):
+        raise WorldError(f"{where}: light script states must be one of {LIGHT_STATES}")
+    if any(b[0] < a[0] for a, b in zip(script, script[1:], strict=False)):
+        raise WorldError(f"{where}: light script times must rise")
+    return script
+
 
 
 def default_world_path() -> Path:
@@ -141,6 +173,8 @@ def load_world(path: str | Path | None = None) -> World:
             parking=dict(data.get("parking") or {}),
             light_cycle=(float((data.get("traffic_light") or {}).get("red_s", 6.0)),
                          float((data.get("traffic_light") or {}).get("green_s", 8.0))),
+            light_script=light_script((data.get("traffic_light") or {})["script"], f"world file {path}")
+            if (data.get("traffic_light") or {}).get("script") else (),
         )
     except WorldError:
         raise

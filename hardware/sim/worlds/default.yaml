@@ -41,6 +41,8 @@ parking:
   perpendicular: {s: 5.55, lateral: -0.96, length: 0.42, width: 0.34}   # inside the loop, off the inner lane
   trial_start_s: 3.75   # where `roverbt run parking` trials start (randomised around it), sign in view
 traffic_light:
-  # Timed cycle used unless a scenario scripts the light: seconds red, then seconds green.
+  # Timed cycle used unless scripted: seconds red, then seconds green. A script replaces the cycle:
+  # `script: [[0, green], [12.5, red], [20, green]]` (sim seconds, state from then on); scenario code
+  # can also call SimCar.script_light([...]) for one run.
   red_s: 6.0
   green_s: 8.0
