@@ -8,7 +8,8 @@ Ultralytics exporters write it) or from a names file.
 from __future__ import annotations
 
 import ast
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -173,6 +174,8 @@ class ObjectDetector:
         except LayoutError as exc:
             raise ModelError(f"{path}: {exc}") from None
         self.skipped_frames = 0
+        # Per class, a finer measurement of a detection's ground point from the frame (None: not measurable).
+        self.ground_refiners: dict[str, Callable[[np.ndarray, Detection], tuple[float, float] | None]] = {}
 
     def _input_size(self, shape: list, meta: dict[str, str]) -> tuple[int, int]:
         if len(shape) != 4 or shape[1] != 3:
@@ -222,9 +225,13 @@ class ObjectDetector:
         return out
 
     def detect(self, frame: np.ndarray) -> list[Detection]:
-        """Detections in one RGB uint8 frame."""
+        """Detections in one RGB uint8 frame (ground points refined where a refiner is set for the class)."""
         blob, place = self.preprocess(frame)
-        return self.postprocess(self.infer(blob), place, frame.shape)
+        found = self.postprocess(self.infer(blob), place, frame.shape)
+        if self.ground_refiners:
+            found = [replace(d, ground=self.ground_refiners[d.name](frame, d)) if d.name in self.ground_refiners
+                     and d.ground is not None else d for d in found]
+        return found
 
     def process(self, frame: Any, stamp: float) -> RoadObjects:
         """The worker's step: a frame that is not an (H, W, 3) uint8 image is skipped and counted."""

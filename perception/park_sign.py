@@ -74,9 +74,15 @@ class ParkSignFinder:
         if best is None:
             return None
         _, x, y, w, h = best
-        x1, y1, x2, y2 = 2 * x - 2, 2 * y - 2, 2 * (x + w) + 2, 2 * (y + h) + 2
-        x1, y1 = max(0, x1), max(0, y1)
-        x2, y2 = min(frame.shape[1], x2), min(frame.shape[0], y2)
+        return self.measure(frame, (2 * x, 2 * y, 2 * (x + w), 2 * (y + h)))
+
+    def measure(self, frame: np.ndarray, box: tuple[float, float, float, float], pad: int = 2) -> SignSighting | None:
+        """The sign's foot from its face's lower edge, found in colour inside ``box`` (x1, y1, x2, y2) padded by
+        ``pad`` pixels; None when the box holds no blue face."""
+        x1, y1 = max(0, int(box[0]) - pad), max(0, int(box[1]) - pad)
+        x2, y2 = min(frame.shape[1], int(np.ceil(box[2])) + pad), min(frame.shape[0], int(np.ceil(box[3])) + pad)
+        if x2 - x1 < 3 or y2 - y1 < 3:
+            return None
         roi = self._mask(np.ascontiguousarray(frame[y1:y2, x1:x2])) > 0
         cols = np.flatnonzero(roi.any(axis=0))
         if len(cols) < 3:

@@ -74,8 +74,9 @@ class ParkingConfig:
     Attributes:
         slot: which slot to park in, ``parallel`` or ``perpendicular``.
         search_speed_m_s: lane-following speed while looking for the park sign.
-        sign_finder: what finds the park sign: ``colour`` (blue square by colour and corners) or ``detector``
-            (the road-object detector's ``park`` boxes, see the ``detector`` section).
+        sign_finder: what finds the park sign: ``colour`` (a blue square, by colour and corners) or ``detector``
+            (the road-object detector's ``park`` box, see the ``detector`` section). Either way the sign's
+            foot comes from the face's lower edge measured in colour, to the pixel.
         sightings: park-sign sightings averaged before the slot is located.
         sign_face_bottom_m: height of the park sign face's lower edge above the ground.
         sign_face_size_m: side of the square sign face.

@@ -43,15 +43,27 @@ def _lane_worker(config: Config) -> Any:
     return LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera)
 
 
+DETECTED_SIGN_PAD_PX = 6  # search the face's edge this far around the detector's box
+
+
 def _park_sign_worker(config: Config) -> Any:
-    finder = config.parking.sign_finder
-    if finder == "detector":
-        return road_object_worker(config)
-    if finder != "colour":
-        raise ConfigError(f"parking.sign_finder must be 'colour' or 'detector', not {finder!r}")
     from roverbt.perception.park_sign import ParkSignFinder
 
-    return ParkSignFinder(config.camera, config.parking.sign_face_bottom_m, config.lane.lab_config)
+    kind = config.parking.sign_finder
+    if kind not in ("colour", "detector"):
+        raise ConfigError(f"parking.sign_finder must be 'colour' or 'detector', not {kind!r}")
+    finder = ParkSignFinder(config.camera, config.parking.sign_face_bottom_m, config.lane.lab_config)
+    if kind == "colour":
+        return finder
+    detector = road_object_worker(config)
+
+    def face_edge(frame: Any, d: Any) -> tuple[float, float] | None:
+        sighting = finder.measure(frame, d.box, pad=DETECTED_SIGN_PAD_PX)
+        return None if sighting is None else (sighting.x_m, sighting.y_m)
+
+    # A box's bottom is good to a pixel or two (several cm at 2 m); parking needs the face's exact lower edge.
+    detector.ground_refiners["park"] = face_edge
+    return detector
 
 
 def road_object_worker(config: Config) -> Any:

@@ -116,3 +116,21 @@ def test_dataset_writes_the_yolo_layout(tmp_path: Path, capsys) -> None:
     assert len(list((tmp_path / "d" / "labels" / "val").glob("*.txt"))) == 2
     assert not (tmp_path / "d" / "images" / "test").exists()
     assert "test:" not in (tmp_path / "d" / "data.yaml").read_text()
+
+
+def test_detect_reads_every_frame_of_a_video(tmp_path: Path, capsys, renderer: Renderer, world: World) -> None:
+    light = next(p for p in world.props if p["type"] == "traffic_light")
+    video = tmp_path / "drive.mp4"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 10, (640, 480))
+    distances = (1.2, 1.0, 0.8)
+    for d in distances:
+        frame = renderer.render(world.track.pose_at(light["s"] - d, -0.18), "red")
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    writer.release()
+    code, out, _ = _run(capsys, "detect", str(video), "--json")
+    assert code == 0
+    results = [json.loads(line) for line in out.splitlines()]
+    assert [r["input"] for r in results] == [f"{video}#{i}" for i in range(3)]
+    for r, d in zip(results, distances, strict=True):
+        red = next(x for x in r["detections"] if x["class"] == "red")
+        assert red["ground_m"][0] == pytest.approx(d, abs=0.06)  # the light's foot, from its housing's lower edge

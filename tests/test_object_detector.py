@@ -132,13 +132,20 @@ def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -
     config = Config().with_overrides({"parking": {"sign_finder": "detector"}, "detector": {"model": str(model)}})
     clock = SimClock()
     session = TreeSession(get_mode("parking"), Robot(RecordingChassis(clock.now)), config, clock)
-    session.perceive(FRAME, 1.25)
+    frame = FRAME.copy()
+    frame[106:136, 316:346] = (20, 90, 200)  # the sign's blue face, a pixel off the detector's box
+    session.perceive(frame, 1.25)
     session.inbox.commit()
     storage = py_trees.blackboard.Blackboard.storage
     sign = storage[keys.PARK_SIGN.path]
-    assert sign.stamp == 1.25 and sign.value.x_m > 0 and sign.value.box == (315, 105, 345, 135)
+    # The foot comes from the face's lower edge measured in colour (row 136), not from the box (row 135).
+    foot = CameraModel().pixels_to_plane(np.array([[331.0, 136.0]]), config.parking.sign_face_bottom_m)[0]
+    assert sign.stamp == 1.25 and (sign.value.x_m, sign.value.y_m) == pytest.approx(tuple(foot), abs=1e-6)
     assert storage[keys.TRAFFIC_LIGHT.path].value == "red"
     assert [d.name for d in storage[keys.OBJECTS.path].value] == ["park", "red"]
+    session.perceive(FRAME, 1.5)  # a park box with no blue face in it: no sighting
+    session.inbox.commit()
+    assert storage[keys.PARK_SIGN.path].value is None and storage[keys.PARK_SIGN.path].stamp == 1.5
     session.shutdown()
     bad = Config().with_overrides({"parking": {"sign_finder": "sonar"}})
     with pytest.raises(ConfigError, match="sign_finder must be 'colour' or 'detector'"):
