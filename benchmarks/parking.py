@@ -34,35 +34,41 @@ def main() -> int:
         for slot in SLOT_KINDS:
             scene = default_scene(slot)
             pl = planner_for(kind, scene, cap_s=args.cap)
-            cold, cold_it, warm, warm_it, fails = [], [], [], [], 0
+            cold, cold_it, warm, warm_it, fails, longest = [], [], [], [], 0, 0.0
             for _ in range(args.starts):
                 start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
                          scene.start[2] + math.radians(rng.uniform(-8, 8)))
                 try:
                     r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False,
                                 via=scene.via_for(kind, start, pl.n), fallback_via=scene.fallback_via_for(kind))
-                except PlanningError:
+                except PlanningError as exc:
                     fails += 1
+                    longest = max(longest, exc.longest_solve_ms)
                     continue
                 cold.append(r.solve_ms)
+                longest = max(longest, r.longest_solve_ms)
                 cold_it.append(r.iterations)
                 x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
                 try:
                     w = pl.plan((x + 0.02, y - 0.02, th), scene.goal, list(scene.obstacles), warm=True,
                                 via=scene.via_for(kind, (x + 0.02, y - 0.02, th), pl.n),
                                 fallback_via=scene.fallback_via_for(kind))
-                except PlanningError:
+                except PlanningError as exc:
                     fails += 1
+                    longest = max(longest, exc.longest_solve_ms)
                     continue
                 warm.append(w.solve_ms)
+                longest = max(longest, w.longest_solve_ms)
                 warm_it.append(w.iterations)
             c, wm = np.array(cold or [math.nan]), np.array(warm or [math.nan])
             rows.append((kind, slot, float(np.median(c)), float(np.percentile(c, 95)), float(c.max()),
                          int(np.median(cold_it or [0])), float(np.median(wm)), float(np.percentile(wm, 95)),
-                         float(wm.max()), int(np.median(warm_it or [0])), fails))
+                         float(wm.max()), int(np.median(warm_it or [0])), longest, fails))
     print(f"parking planner, {args.starts} random starts per row, solve cap {args.cap:.1f} s (x3 attempts at most)")
     print(table(rows, ("chassis", "slot", "cold med ms", "cold p95", "cold max", "cold it", "warm med ms",
-                       "warm p95", "warm max", "warm it", "failures")))
+                       "warm p95", "warm max", "warm it", "longest solve", "failures")))
+    print("cold / warm: whole requests (up to 3 solves); longest solve: the longest single IPOPT solve, "
+          f"each capped at {args.cap * 1e3:.0f} ms")
     return 0
 
 

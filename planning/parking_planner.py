@@ -32,9 +32,10 @@ VERIFY_MARGIN_M = 0.02
 class PlanningError(RuntimeError):
     """The planner could not give a trajectory. ``reason`` is infeasible, timed_out or bad_request."""
 
-    def __init__(self, reason: str, message: str) -> None:
+    def __init__(self, reason: str, message: str, longest_solve_ms: float = 0.0) -> None:
         super().__init__(message)
         self.reason = reason
+        self.longest_solve_ms = longest_solve_ms
 
 
 @dataclass(frozen=True)
@@ -69,11 +70,15 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class PlanResult:
+    """A plan and what it cost: ``solve_ms`` for the whole request, ``longest_solve_ms`` for its longest single
+    IPOPT solve (each is capped at the planner's ``cap_s``), iterations of the last solve."""
+
     trajectory: Trajectory
     solve_ms: float
     iterations: int
     warm: bool
     attempts: int
+    longest_solve_ms: float = 0.0
 
 
 class ParkingPlanner:
@@ -174,9 +179,12 @@ class ParkingPlanner:
         smooth = ca.sumsqr((U[:, 1:] - U[:, :-1]) / ca.repmat(u_scale, 1, n - 1))
         cost = ca.sum1(T) + 0.5 * effort + 0.05 * smooth
         w = ca.vertcat(ca.vec(X), ca.vec(U), T)
+        # tol 1e-4: every plan is verified on the exact footprint and ends in a closed-loop alignment, so
+        # tighter optimality buys nothing. MUMPS's own scaling costs more per factorisation than it saves here
+        # (the variables are metres, radians and seconds, all of order one): a third off the cold solves.
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
-                "ipopt.max_wall_time": self.cap_s, "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
-                "ipopt.mu_strategy": "adaptive"}
+                "ipopt.max_wall_time": self.cap_s, "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-3,
+                "ipopt.mu_strategy": "adaptive", "ipopt.mumps_scaling": 0, "ipopt.mumps_permuting_scaling": 0}
         nlp = {"x": w, "f": cost, "g": ca.vertcat(*g), "p": p}
         self._solver = ca.nlpsol("parking", "ipopt", nlp, opts)
         warm_opts = dict(opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5,
@@ -315,12 +323,14 @@ class ParkingPlanner:
         attempts = []
         if warm and self._last is not None:
             attempts.append(("warm", self._last["x"], self._last["lam_g"], self._last["lam_x"]))
+        # Guesses are built only when their attempt comes up: most requests succeed on the first.
         if via:
-            attempts.append(("scripted", self._guess(s_ref, g_ref, [self._ref_pose(v) for v in via]), None, None))
-        attempts.append(("straight", self._guess(s_ref, g_ref, []), None, None))
-        if fallback_via:
-            attempts.append(("fallback", self._guess(s_ref, g_ref, [self._ref_pose(v) for v in fallback_via]), None,
+            attempts.append(("scripted", lambda: self._guess(s_ref, g_ref, [self._ref_pose(v) for v in via]), None,
                              None))
+        attempts.append(("straight", lambda: self._guess(s_ref, g_ref, []), None, None))
+        if fallback_via:
+            attempts.append(("fallback", lambda: self._guess(s_ref, g_ref, [self._ref_pose(v) for v in fallback_via]),
+                             None, None))
         started = time.perf_counter()
         last_status = ""
         n_obs = len(obstacles)
@@ -333,8 +343,10 @@ class ParkingPlanner:
         body_goal = footprint(goal, self.length, self.width)
         room = np.array([_room(body_goal, [o]) for o in obstacles])
         tries = 0
+        longest = 0.0
         while attempts and time.perf_counter() - started < 3 * self.cap_s:
             name, x0, lam_g, lam_x = attempts.pop(0)
+            x0 = x0() if callable(x0) else x0
             tries += 1
             params = [np.concatenate([o.as_params(), [c]]) for o, c in zip(obstacles, clearance, strict=True)]
             p = np.concatenate([s_ref, g_ref, *params])
@@ -343,7 +355,9 @@ class ParkingPlanner:
             if lam_g is not None:
                 kwargs.update(lam_g0=lam_g, lam_x0=lam_x)
                 solver = self._warm_solver
+            solve_started = time.perf_counter()
             sol = solver(**kwargs)
+            longest = max(longest, time.perf_counter() - solve_started)
             stats = solver.stats()
             last_status = stats.get("return_status", "")
             if not (stats.get("success") or last_status == "Solved_To_Acceptable_Level"):
@@ -371,10 +385,10 @@ class ParkingPlanner:
             self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
                           "clearance": clearance.copy()}
             return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
-                              name.startswith("warm"), tries)
+                              name.startswith("warm"), tries, longest * 1e3)
         reason = "timed_out" if "Time" in last_status or "Wall" in last_status else "infeasible"
         raise PlanningError(reason, f"no parking plan found ({last_status or 'no attempt'}) after "
-                                    f"{(time.perf_counter() - started) * 1e3:.0f} ms")
+                                    f"{(time.perf_counter() - started) * 1e3:.0f} ms", longest * 1e3)
 
     def _unpack(self, w: np.ndarray) -> Trajectory:
         m, n = self.model, self.n
@@ -425,8 +439,26 @@ def first_contact(traj: Trajectory, obstacles: list[Rect], length: float, width:
 
 
 def _room(body: Rect, obstacles: list[Rect], limit: float = 0.1, step: float = 0.0025) -> float:
-    """Distance (to ``step``, at most ``limit``) from ``body`` to the nearest obstacle."""
-    d = 0.0
-    while d < limit and not any(overlap(body, o, d + step) for o in obstacles):
-        d += step
-    return d
+    """Distance (to ``step``, at most ``limit``) from ``body`` to the nearest obstacle.
+
+    The largest multiple of ``step`` (up to ``limit``) such that no obstacle comes within it plus one step;
+    the overlap test is monotone in the margin, so a bisection finds it in a few tests.
+    """
+
+    def clear(k: int) -> bool:  # no obstacle within (k + 1) steps
+        return not any(overlap(body, o, (k + 1) * step) for o in obstacles)
+
+    top = int(round(limit / step))
+    if not clear(0):
+        return 0.0
+    lo, hi = 0, top  # clear(lo) holds; find the last k < top with clear(k), as a scan from 0 would stop
+    if clear(top - 1):
+        return top * step
+    hi = top - 1  # not clear
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if clear(mid):
+            lo = mid
+        else:
+            hi = mid
+    return (lo + 1) * step
