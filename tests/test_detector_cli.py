@@ -107,6 +107,7 @@ def test_shipped_model_scores_well_on_a_short_evaluation(capsys) -> None:
     r = json.loads(out)
     assert r["model"] == str(DEFAULT_MODEL)
     assert r["map50"] >= 0.9 and r["false_positive_rate_empty"] <= 0.05
+    assert r["matched_iou_mean"] >= 0.85 and r["bottom_edge_error_px_median"] <= 2.0
 
 
 def test_dataset_writes_the_yolo_layout(tmp_path: Path, capsys) -> None:
