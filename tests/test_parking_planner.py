@@ -113,3 +113,19 @@ def test_unreachable_slot_fails_within_the_cap():
 def test_wrong_obstacle_count_is_a_bad_request():
     with pytest.raises(PlanningError, match="expected 3 obstacles"):
         planner("mecanum").plan((0, 0, 0), (1, 0, 0), [])
+
+
+def test_room_to_the_nearest_obstacle_is_the_largest_clear_margin():
+    from roverbt.planning.parking_planner import _room
+
+    rng = np.random.default_rng(7)
+    step = 0.0025
+    for _ in range(300):
+        body = footprint((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-3, 3)), 0.32, 0.2)
+        obstacles = [Rect(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(0.02, 0.2),
+                          rng.uniform(0.02, 0.2), rng.uniform(-3, 3)) for _ in range(2)]
+        room = _room(body, obstacles)
+        k = int(round(room / step))
+        # Clear at every margin up to the room, and either the cap or an obstacle one step further.
+        assert all(not any(overlap(body, o, (j + 1) * step) for o in obstacles) for j in range(k))
+        assert k == 40 or any(overlap(body, o, (k + 1) * step) for o in obstacles)
