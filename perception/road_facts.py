@@ -1,7 +1,7 @@
 """What the trees use from one frame's detections: the light's state, the nearest crosswalk, the signs.
 
-The detector's worker result, :class:`RoadObjects`, carries the detections and posts them together
-with these derived facts, each under its own blackboard key.
+The detector's worker result, :class:`RoadObjects`, carries the detections and derives these facts;
+:mod:`roverbt.worker_results` posts each under its own blackboard key.
 """
 
 from __future__ import annotations
@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from roverbt import keys
 from roverbt.perception.park_sign import SignSighting
 from roverbt.perception.road_classes import CROSSWALK, LIGHT_STATES
 
@@ -56,14 +55,6 @@ class RoadObjects:
     @property
     def right_sign(self) -> Detection | None:
         return self.best("right")
-
-    def entries(self) -> dict[keys.Key, Any]:
-        """The blackboard values this frame gives; nothing for a skipped frame (earlier values go stale)."""
-        if self.frame_skipped:
-            return {}
-        return {keys.OBJECTS: list(self.detections), keys.TRAFFIC_LIGHT: self.traffic_light,
-                keys.CROSSWALK_DISTANCE: self.crosswalk_distance_m, keys.PARK_SIGN: self.park_sign,
-                keys.RIGHT_SIGN: self.right_sign}
 
     def summary(self) -> dict[str, Any]:
         return {"detections": [d.summary() for d in self.detections], "traffic_light": self.traffic_light,

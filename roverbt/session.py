@@ -14,6 +14,7 @@ from roverbt.hardware.robot import Robot
 from roverbt.inbox import Inbox
 from roverbt.modes import Mode
 from roverbt.stamped import Stamped
+from roverbt.worker_results import worker_entries
 
 
 class TreeSession:
@@ -41,12 +42,8 @@ class TreeSession:
             self.post(key, worker.process(frame, stamp), stamp)
 
     def post(self, key: keys.Key, result: Any, stamp: float) -> None:
-        """Posts a worker's result under its key, or, for a result with ``entries()``, each entry under its own."""
-        entries = getattr(result, "entries", None)
-        if entries is None:
-            self.inbox.post(key, result, stamp)
-            return
-        for k, value in entries().items():
+        """Posts a worker's result: under its key, or as several entries (see :mod:`roverbt.worker_results`)."""
+        for k, value in worker_entries(key, result).items():
             self.inbox.post(k, value, stamp)
 
     def tick(self) -> None:

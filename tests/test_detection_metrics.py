@@ -10,6 +10,7 @@ from roverbt.perception.detection_metrics import Box, DetectionTally, average_pr
 from roverbt.perception.object_detector import Detection
 from roverbt.perception.road_facts import RoadObjects
 from roverbt.perception.yolo_decode import Candidates, nms
+from roverbt.worker_results import road_object_entries
 
 SIGN = Box("go", (100, 100, 140, 140))
 
@@ -65,8 +66,8 @@ def test_road_facts_for_the_trees() -> None:
     assert objects.crosswalk_distance_m == pytest.approx(0.8)
     assert (objects.park_sign.x_m, objects.park_sign.y_m) == (1.9, 0.4)
     assert objects.right_sign.name == "right"
-    entries = objects.entries()
+    entries = road_object_entries(objects)
     assert set(entries) == {keys.OBJECTS, keys.TRAFFIC_LIGHT, keys.CROSSWALK_DISTANCE, keys.PARK_SIGN, keys.RIGHT_SIGN}
-    nothing = RoadObjects(()).entries()
+    nothing = road_object_entries(RoadObjects(()))
     assert nothing[keys.TRAFFIC_LIGHT] is None and nothing[keys.CROSSWALK_DISTANCE] is None
     assert nothing[keys.PARK_SIGN] is None and nothing[keys.OBJECTS] == []

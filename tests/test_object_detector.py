@@ -10,6 +10,7 @@ import pytest
 from roverbt.hardware.camera_model import CameraModel
 from roverbt.perception.object_detector import Detection, ModelError, ObjectDetector
 from roverbt.perception.road_classes import ROAD_CLASSES
+from roverbt.worker_results import road_object_entries
 from tests.onnx_graphs import constant_model, ultralytics_names, yolov5_rows, yolov8_columns
 
 FRAME = np.full((480, 640, 3), 90, np.uint8)  # a 640 x 480 frame sits in a 640 x 640 input with 80 px above
@@ -110,7 +111,7 @@ def test_unusable_frames_are_skipped_and_counted(tmp_path: Path) -> None:
     for bad in (None, np.zeros((480, 640), np.uint8), np.zeros((4, 4, 3), np.uint8), np.zeros((480, 640, 3)),
                 "frame"):
         result = det.process(bad, 0.0)
-        assert result.frame_skipped and result.entries() == {}
+        assert result.frame_skipped and road_object_entries(result) == {}
     assert det.skipped_frames == 5
     assert not det.process(FRAME, 0.0).frame_skipped
 
