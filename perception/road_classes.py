@@ -7,6 +7,5 @@ from __future__ import annotations
 
 ROAD_CLASSES: tuple[str, ...] = ("go", "right", "park", "red", "green", "crosswalk")
 
-SIGNS: tuple[str, ...] = ("go", "right", "park")
 LIGHT_STATES: tuple[str, ...] = ("red", "green")
 CROSSWALK = "crosswalk"

@@ -19,6 +19,7 @@ from roverbt.hardware.sim.world import World
 from roverbt.perception.letterbox import letterbox
 from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.perception.yolo_dataset import iter_split, read_names, write_data_yaml, write_split
+from roverbt.perception.yolo_decode import iou_matrix
 
 
 def _pose_before(world: World, prop: dict, distance: float, lateral: float = -0.18) -> tuple[float, float, float]:
@@ -41,10 +42,7 @@ def _mask_box(mask: np.ndarray, near: tuple[float, ...], margin: int = 15) -> tu
 
 
 def _iou(a, b) -> float:
-    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    inter = ix * iy
-    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
+    return float(iou_matrix(np.array([a], float), np.array([b], float))[0, 0])
 
 
 @pytest.mark.parametrize("distance", [0.9, 1.4, 2.2])

@@ -77,8 +77,7 @@ def upright_boxes(renderer: Renderer, pose: tuple[float, float, float], light_st
         box, visible = _clip(px, cam.width, cam.height)
         if visible <= 0:
             continue
-        x, y, _ = renderer.world.track.pose_at(prop["s"], float(prop.get("lateral", 0.12)))
-        forward = float(to_car[0] @ np.array([x, y, 1.0]))
+        forward = float(to_car[0] @ np.array([face.x, face.y, 1.0]))
         name = prop["kind"] if prop["type"] == "sign" else light_state
         out.append(PropBox(name, box, visible, forward))
     return out

@@ -10,10 +10,10 @@ from typing import Any
 import yaml
 
 from roverbt.hardware.sim.track import Track
+from roverbt.perception.road_classes import LIGHT_STATES
 
 PROP_TYPES = ("crosswalk", "traffic_light", "sign")
 SIGN_KINDS = ("go", "right", "park")
-LIGHT_STATES = ("red", "green")
 
 
 class WorldError(ValueError):
