@@ -162,7 +162,8 @@ def cmd_detect(args: argparse.Namespace) -> int:
                 print(json.dumps({"input": label, "width": frame.shape[1], "height": frame.shape[0],
                                   "detections": [d.summary() for d in detections]}))
             else:
-                found = ", ".join(f"{d.name} {d.score:.2f}" + (f" at {d.distance_m:.2f} m" if d.distance_m else "")
+                found = ", ".join(f"{d.name} {d.score:.2f}"
+                                  + (f" at {d.distance_m:.2f} m" if d.distance_m is not None else "")
                                   for d in detections)
                 print(f"{label}: {found or 'nothing'}")
             if save is not None:
