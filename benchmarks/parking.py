@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,32 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import table  # noqa: E402
 
-from roverbt.planning.parking_planner import PlanningError  # noqa: E402
+from roverbt.planning.parking_planner import PlanningError, PlanResult  # noqa: E402
 from roverbt.planning.parking_scenes import SLOT_KINDS, default_scene, planner_for  # noqa: E402
+
+
+@dataclass
+class Row:
+    """One chassis and slot: request times and iterations (cold: False, warm: True), failures, longest solve."""
+
+    times: dict[bool, list[float]] = field(default_factory=lambda: {False: [], True: []})
+    iterations: dict[bool, list[int]] = field(default_factory=lambda: {False: [], True: []})
+    fails: int = 0
+    longest: float = 0.0
+
+    def request(self, pl, scene, kind: str, start, warm: bool) -> PlanResult | None:
+        """One plan request, recorded; None when it failed."""
+        try:
+            r = pl.plan(start, scene.goal, list(scene.obstacles), warm=warm, via=scene.via_for(kind, start, pl.n),
+                        fallback_via=scene.fallback_via_for(kind))
+        except PlanningError as exc:
+            self.fails += 1
+            self.longest = max(self.longest, exc.longest_solve_ms)
+            return None
+        self.times[warm].append(r.solve_ms)
+        self.iterations[warm].append(r.iterations)
+        self.longest = max(self.longest, r.longest_solve_ms)
+        return r
 
 
 def main() -> int:
@@ -34,36 +59,20 @@ def main() -> int:
         for slot in SLOT_KINDS:
             scene = default_scene(slot)
             pl = planner_for(kind, scene, cap_s=args.cap)
-            cold, cold_it, warm, warm_it, fails, longest = [], [], [], [], 0, 0.0
+            row = Row()
             for _ in range(args.starts):
                 start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
                          scene.start[2] + math.radians(rng.uniform(-8, 8)))
-                try:
-                    r = pl.plan(start, scene.goal, list(scene.obstacles), warm=False,
-                                via=scene.via_for(kind, start, pl.n), fallback_via=scene.fallback_via_for(kind))
-                except PlanningError as exc:
-                    fails += 1
-                    longest = max(longest, exc.longest_solve_ms)
-                    continue
-                cold.append(r.solve_ms)
-                longest = max(longest, r.longest_solve_ms)
-                cold_it.append(r.iterations)
-                x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
-                try:
-                    w = pl.plan((x + 0.02, y - 0.02, th), scene.goal, list(scene.obstacles), warm=True,
-                                via=scene.via_for(kind, (x + 0.02, y - 0.02, th), pl.n),
-                                fallback_via=scene.fallback_via_for(kind))
-                except PlanningError as exc:
-                    fails += 1
-                    longest = max(longest, exc.longest_solve_ms)
-                    continue
-                warm.append(w.solve_ms)
-                longest = max(longest, w.longest_solve_ms)
-                warm_it.append(w.iterations)
+                r = row.request(pl, scene, kind, start, warm=False)
+                if r is not None:
+                    x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
+                    row.request(pl, scene, kind, (x + 0.02, y - 0.02, th), warm=True)
+            cold, cold_it = row.times[False], row.iterations[False]
+            warm, warm_it = row.times[True], row.iterations[True]
             c, wm = np.array(cold or [math.nan]), np.array(warm or [math.nan])
             rows.append((kind, slot, float(np.median(c)), float(np.percentile(c, 95)), float(c.max()),
                          int(np.median(cold_it or [0])), float(np.median(wm)), float(np.percentile(wm, 95)),
-                         float(wm.max()), int(np.median(warm_it or [0])), longest, fails))
+                         float(wm.max()), int(np.median(warm_it or [0])), row.longest, row.fails))
     print(f"parking planner, {args.starts} random starts per row, solve cap {args.cap:.1f} s (x3 attempts at most)")
     print(table(rows, ("chassis", "slot", "cold med ms", "cold p95", "cold max", "cold it", "warm med ms",
                        "warm p95", "warm max", "warm it", "longest solve", "failures")))

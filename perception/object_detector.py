@@ -202,9 +202,15 @@ class ObjectDetector:
     def infer(self, blob: np.ndarray) -> np.ndarray:
         return self.session.run(None, {self.input_name: blob})[0]
 
-    def postprocess(self, output: np.ndarray, place: Letterbox, frame_shape: tuple[int, ...]) -> list[Detection]:
-        """Raw output -> detections in image pixels, best first, with ground positions where possible."""
-        kept = nms(decode(np.asarray(output, np.float32), self.layout, self.confidence), self.iou)
+    def postprocess(self, output: np.ndarray, place: Letterbox, frame_shape: tuple[int, ...],
+                    confidence: float | None = None) -> list[Detection]:
+        """Raw output -> detections in image pixels, best first, with ground positions where possible.
+
+        Args:
+            confidence: lowest score kept for this call (None: the detector's threshold).
+        """
+        conf = self.confidence if confidence is None else confidence
+        kept = nms(decode(np.asarray(output, np.float32), self.layout, conf), self.iou)
         h, w = frame_shape[:2]
         boxes = place.to_image(kept.boxes)
         boxes[:, [0, 2]] = boxes[:, [0, 2]].clip(0, w)

@@ -451,10 +451,9 @@ def _room(body: Rect, obstacles: list[Rect], limit: float = 0.1, step: float = 0
     top = int(round(limit / step))
     if not clear(0):
         return 0.0
-    lo, hi = 0, top  # clear(lo) holds; find the last k < top with clear(k), as a scan from 0 would stop
     if clear(top - 1):
         return top * step
-    hi = top - 1  # not clear
+    lo, hi = 0, top - 1  # clear(lo) holds, clear(hi) does not: the scan from 0 would stop at the first failure
     while hi - lo > 1:
         mid = (lo + hi) // 2
         if clear(mid):

@@ -42,11 +42,7 @@ def evaluate_detector(detector: ObjectDetector, frames: int, seed: int = EVAL_SE
         output = detector.infer(blob)
         found = detector.postprocess(output, place, frame.image.shape)
         latency.append(time.perf_counter() - t0)
-        detector.confidence = AP_CONFIDENCE
-        try:
-            scored = detector.postprocess(output, place, frame.image.shape)
-        finally:
-            detector.confidence = operating
+        scored = detector.postprocess(output, place, frame.image.shape, confidence=AP_CONFIDENCE)
         tally.add([Box(d.name, d.box, d.score) for d in scored], [Box(b.name, b.box) for b in frame.labels],
                   [Box(b.name, b.box) for b in frame.ignored])
         for label in frame.labels:
