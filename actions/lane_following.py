@@ -7,10 +7,10 @@ import math
 import py_trees
 from py_trees.common import Access, Status
 
-from roverbt import keys
-from roverbt.clock import Clock
+from roverbt.common import keys
+from roverbt.common.chassis_geometry import geometry
+from roverbt.common.clock import Clock
 from roverbt.config import LaneKeepingConfig
-from roverbt.hardware.chassis_geometry import geometry
 from roverbt.hardware.robot import Robot
 
 

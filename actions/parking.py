@@ -14,15 +14,15 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
-from roverbt import keys
 from roverbt.actions.trajectory_tracking import track, tracking_error
-from roverbt.clock import Clock
+from roverbt.common import keys
+from roverbt.common.clock import Clock
+from roverbt.common.geometry import Pose, compose, relative, wrap
+from roverbt.common.stamped import Stamped
 from roverbt.config import ParkingConfig
 from roverbt.hardware.robot import Robot
-from roverbt.planning.geometry import Pose, compose, relative, wrap
 from roverbt.planning.parking_planner import ParkingPlanner, PlanningError, PlanResult
 from roverbt.planning.parking_scenes import ParkingScene
-from roverbt.stamped import Stamped
 
 MAX_ODOMETRY_LAG_S = 0.05  # a sighting is placed by an odometry pose at most this far from its frame's time
 

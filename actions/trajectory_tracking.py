@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from roverbt.planning.geometry import Pose, wrap
+from roverbt.common.geometry import Pose, wrap
 from roverbt.planning.parking_planner import Trajectory
 
 

@@ -8,9 +8,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseMap, load_course
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
-from roverbt.hardware.sim.world import World, load_world
 
 
 def time_ms(fn: Callable[[], object], repeat: int) -> np.ndarray:
@@ -24,9 +24,9 @@ def time_ms(fn: Callable[[], object], repeat: int) -> np.ndarray:
     return out
 
 
-def road_frames(n: int, seed: int = 0) -> tuple[World, Renderer, list[np.ndarray]]:
+def road_frames(n: int, seed: int = 0) -> tuple[CourseMap, Renderer, list[np.ndarray]]:
     """``n`` rendered frames from random poses around the outer lane, with mild noise and lighting changes."""
-    world = load_world()
+    world = load_course()
     renderer = Renderer(world, CameraModel())
     rng = np.random.default_rng(seed)
     frames = []

@@ -14,16 +14,16 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import table, time_ms  # noqa: E402
 
-from roverbt.hardware.camera_model import CameraModel  # noqa: E402
+from roverbt.common.camera_model import CameraModel  # noqa: E402
+from roverbt.common.course import load_course  # noqa: E402
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions  # noqa: E402
-from roverbt.hardware.sim.world import load_world  # noqa: E402
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=300)
     args = parser.parse_args()
-    world = load_world()
+    world = load_course()
     renderer = Renderer(world, CameraModel())
     rng = np.random.default_rng(0)
     poses = []

@@ -17,7 +17,7 @@ import onnx
 import torch
 from torch import nn
 
-from roverbt.perception.road_classes import ROAD_CLASSES
+from roverbt.common.road_classes import ROAD_CLASSES
 
 ANCHORS = ((10, 13, 16, 30, 33, 23), (30, 61, 62, 45, 59, 119), (116, 90, 156, 198, 373, 326))
 STRIDES = (8, 16, 32)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Access, Status
 
-from roverbt import keys
-from roverbt.clock import Clock
+from roverbt.common import keys
+from roverbt.common.clock import Clock
 
 
 class _LaneCondition(py_trees.behaviour.Behaviour):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Access, Status
 
-from roverbt import keys
+from roverbt.common import keys
 
 
 class ParkingFinished(py_trees.behaviour.Behaviour):

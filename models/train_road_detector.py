@@ -31,8 +31,8 @@ import torch
 import torch.nn.functional as F  # noqa: N812 - the usual alias
 from torch import nn
 
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.perception.letterbox import letterbox
-from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.perception.yolo_dataset import DatasetError, iter_split, read_names
 
 INPUT_SIZE = (256, 320)  # (height, width): a 640 x 480 frame at half size, padded 8 px top and bottom

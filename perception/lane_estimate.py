@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
 from roverbt.perception.lane import LaneDetector, LaneResult
 
 

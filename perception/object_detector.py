@@ -17,9 +17,9 @@ import cv2
 import numpy as np
 import yaml
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.perception.letterbox import Letterbox, letterbox
-from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.perception.road_facts import RoadObjects
 from roverbt.perception.yolo_decode import LayoutError, decode, nms, output_layout
 

@@ -15,7 +15,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
 from roverbt.perception.lab_config import lab_thresholds, load_lab_config
 
 MIN_AREA_PX = 60.0

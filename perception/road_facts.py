@@ -9,8 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from roverbt.common.road_classes import CROSSWALK, LIGHT_STATES
 from roverbt.perception.park_sign import SignSighting
-from roverbt.perception.road_classes import CROSSWALK, LIGHT_STATES
 
 if TYPE_CHECKING:
     from roverbt.perception.object_detector import Detection

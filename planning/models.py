@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from roverbt.hardware.chassis_geometry import ChassisGeometry, geometry
+from roverbt.common.chassis_geometry import ChassisGeometry, geometry
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from roverbt.planning.geometry import Pose, Rect, footprint, overlap, wrap
+from roverbt.common.geometry import Pose, Rect, footprint, overlap, wrap
 from roverbt.planning.models import ChassisModel, PlanLimits, chassis_model
 
 SUPERELLIPSE_POWER = 6

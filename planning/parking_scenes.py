@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from roverbt.planning.geometry import Pose, Rect
+from roverbt.common.geometry import Pose, Rect
 
 SLOT_KINDS = ("parallel", "perpendicular")
 

@@ -20,12 +20,12 @@ from roverbt.cli_detector import (
     cmd_detect,
     cmd_eval_detector,
 )
-from roverbt.clock import SimClock, WallClock
+from roverbt.common.chassis_geometry import CHASSIS_TYPES
+from roverbt.common.clock import SimClock, WallClock
+from roverbt.common.course import CourseError
 from roverbt.config import Config, ConfigError, load_config
-from roverbt.hardware.chassis_geometry import CHASSIS_TYPES
 from roverbt.hardware.none import RecordingChassis
 from roverbt.hardware.robot import Robot
-from roverbt.hardware.sim.world import WorldError
 from roverbt.hardware.video_camera import CameraOpenError
 from roverbt.lockstep import LockstepRunner, StopAfter
 from roverbt.modes import MODES, UnknownModeError, get_mode
@@ -37,7 +37,7 @@ from roverbt.planning.parking_scenes import SLOT_KINDS
 from roverbt.recorder import Recorder, RecorderError
 from roverbt.session import blackboard_snapshot
 
-USAGE_ERRORS = (ConfigError, LabConfigError, WorldError, UnknownModeError, RecorderError, CameraOpenError,
+USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, RecorderError, CameraOpenError,
                 PlotError, ModelError, DatasetError, InputError)
 MAX_SPEED_M_S = 0.6
 
@@ -287,14 +287,14 @@ def _run_realtime(args, mode, config: Config, camera, chassis, show_view: bool, 
 def _run_sim_realtime(args, mode, config: Config, show_view: bool) -> dict[str, Any]:
     import threading
 
+    from roverbt.common.course import load_course
     from roverbt.hardware.sim.backend import SimCamera, SimCar, SimStepper
     from roverbt.hardware.sim.renderer import RenderOptions
-    from roverbt.hardware.sim.world import load_world
 
     if args.laps is not None:
         raise UsageError("--laps is for lockstep runs; use --duration with --realtime")
     sim = config.sim
-    car = SimCar(load_world(sim.world), args.chassis, config.camera, args.seed,
+    car = SimCar(load_course(sim.world), args.chassis, config.camera, args.seed,
                  RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness),
                  texture_m_per_px=sim.texture_m_per_px)
     clock = WallClock()
@@ -342,10 +342,10 @@ def _run_parking_trials(args: argparse.Namespace, config: Config) -> dict[str, A
         plotter = check_writable(args.plot)
     summary, ours, theirs = run_trials(config, args.chassis, args.trials or 1, args.seed, args.baseline)
     if plotter is not None:
-        from roverbt.hardware.sim.world import load_world
+        from roverbt.common.course import load_course
         from roverbt.parking_plot import save_plot
 
-        save_plot(args.plot, load_world(config.sim.world), config.parking.slot, args.chassis, ours, theirs)
+        save_plot(args.plot, load_course(config.sim.world), config.parking.slot, args.chassis, ours, theirs)
     return summary
 
 

@@ -6,9 +6,9 @@ import argparse
 import itertools
 from pathlib import Path
 
+from roverbt.common.course import load_course
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.hardware.sim.detection_frames import DetectionFrames
-from roverbt.hardware.sim.world import load_world
-from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.perception.yolo_dataset import SPLITS, write_data_yaml, write_split
 
 
@@ -25,7 +25,7 @@ def add_dataset_parser(sub: argparse._SubParsersAction, int_at_least) -> None:
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     root = Path(args.out)
-    world = load_world(args.world)
+    world = load_course(args.world)
     counts = {"train": args.train, "val": args.val, "test": args.test}
     written = []
     for offset, split in enumerate(SPLITS):
@@ -183,7 +183,7 @@ def cmd_eval_detector(args: argparse.Namespace) -> int:
     from roverbt.detector_eval import EVAL_SEED, evaluate_detector
 
     detector = make_detector(args)
-    world = load_world(args.world) if args.world else None
+    world = load_course(args.world) if args.world else None
     result = evaluate_detector(detector, args.frames, EVAL_SEED if args.seed is None else args.seed, world)
     if args.json:
         print(json.dumps(result))

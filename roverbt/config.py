@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
 from roverbt.perception.lane import DEFAULT_ROIS, Roi
 
 

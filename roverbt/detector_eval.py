@@ -7,11 +7,11 @@ from typing import Any
 
 import numpy as np
 
+from roverbt.common.course import CourseMap
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.hardware.sim.detection_frames import DetectionFrames
-from roverbt.hardware.sim.world import World
 from roverbt.perception.detection_metrics import Box, DetectionTally
 from roverbt.perception.object_detector import ObjectDetector
-from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.perception.yolo_decode import iou_matrix
 
 EVAL_SEED = 1000  # `roverbt dataset` uses seeds S, S+1, S+2 from 0: evaluation frames are never training frames
@@ -19,7 +19,7 @@ AP_CONFIDENCE = 0.01  # AP needs the whole precision-recall curve, so scoring ke
 
 
 def evaluate_detector(detector: ObjectDetector, frames: int, seed: int = EVAL_SEED,
-                      world: World | None = None) -> dict[str, Any]:
+                      world: CourseMap | None = None) -> dict[str, Any]:
     """Scores ``detector`` on ``frames`` rendered frames.
 
     Returns:

@@ -10,15 +10,15 @@ from typing import Any
 
 import py_trees
 
-from roverbt import keys
-from roverbt.stamped import Stamped
+from roverbt.common import keys
+from roverbt.common.stamped import Stamped
 
 
 class Inbox:
     """Collects the newest stamped value per key until the next commit.
 
     Args:
-        allowed: the keys that may be posted (default: all keys in :mod:`roverbt.keys`).
+        allowed: the keys that may be posted (default: all keys in :mod:`roverbt.common.keys`).
     """
 
     def __init__(self, allowed: tuple[keys.Key, ...] = keys.ALL_KEYS) -> None:

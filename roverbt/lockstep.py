@@ -7,13 +7,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from roverbt import keys
-from roverbt.clock import SimClock
+from roverbt.common import keys
+from roverbt.common.clock import SimClock
+from roverbt.common.course import load_course
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.hardware.sim.backend import SimCar
 from roverbt.hardware.sim.renderer import RenderOptions
-from roverbt.hardware.sim.world import load_world
 from roverbt.modes import Mode
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog
@@ -47,7 +47,7 @@ class LockstepRunner:
         self.seed = seed
         sim = config.sim
         options = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
-        self.car = SimCar(world or load_world(sim.world), chassis, config.camera, seed, options,
+        self.car = SimCar(world or load_course(sim.world), chassis, config.camera, seed, options,
                           texture_m_per_px=sim.texture_m_per_px, start=start, odometry_drift=sim.odometry_drift)
         self.clock = SimClock()
         self.watchdog = ChassisWatchdog(self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)

@@ -8,8 +8,8 @@ from typing import Any
 
 import py_trees
 
-from roverbt import keys
-from roverbt.clock import Clock
+from roverbt.common import keys
+from roverbt.common.clock import Clock
 from roverbt.config import Config, ConfigError
 from roverbt.hardware.robot import Robot
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from roverbt.hardware.chassis_geometry import geometry
-from roverbt.planning.geometry import Rect, compose, footprint
+from roverbt.common.chassis_geometry import geometry
+from roverbt.common.geometry import Rect, compose, footprint
 from roverbt.planning.parking_scenes import default_scene
 
 PX_PER_M = 300

@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from roverbt import keys
+from roverbt.common import keys
+from roverbt.common.geometry import Rect, compose, relative
 from roverbt.config import Config
 from roverbt.lockstep import LockstepRunner, StopAfter
 from roverbt.modes import get_mode
-from roverbt.planning.geometry import Rect, compose, relative
 from roverbt.planning.parking_scenes import default_scene
 
 TRIAL_LIMIT_S = 90.0
@@ -118,9 +118,9 @@ def run_trials(config: Config, chassis: str, trials: int, seed: int, baseline: s
     Returns:
         (summary, our trials, baseline trials or None).
     """
-    from roverbt.hardware.sim.world import load_world
+    from roverbt.common.course import load_course
 
-    world = world or load_world(config.sim.world)
+    world = world or load_course(config.sim.world)
     starts = trial_starts(world, trials, seed)
     ours = [run_trial(config, chassis, s, seed * 1000 + i, world) for i, s in enumerate(starts)]
     summary = {"mode": "parking", "chassis": chassis, "slot": config.parking.slot, "seed": seed, **summarise(ours)}

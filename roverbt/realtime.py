@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from roverbt import keys
+from roverbt.common import keys
 from roverbt.hardware.protocols import Camera
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog, WatchdogThread

@@ -7,13 +7,13 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from roverbt import keys
-from roverbt.clock import Clock
+from roverbt.common import keys
+from roverbt.common.clock import Clock
+from roverbt.common.stamped import Stamped
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.inbox import Inbox
 from roverbt.modes import Mode
-from roverbt.stamped import Stamped
 from roverbt.worker_results import worker_entries
 
 

@@ -2,7 +2,7 @@
 
 Example::
 
-    from roverbt import keys
+    from roverbt.common import keys
     from roverbt.testing import TreeHarness
 
     def test_stops_without_lane():
@@ -23,8 +23,9 @@ from typing import Any
 import py_trees
 import pytest
 
-from roverbt import keys
-from roverbt.clock import SimClock
+from roverbt.common import keys
+from roverbt.common.clock import SimClock
+from roverbt.common.stamped import Stamped
 from roverbt.config import Config
 from roverbt.hardware.none import RecordingChassis
 from roverbt.hardware.robot import Robot
@@ -32,7 +33,6 @@ from roverbt.inbox import Inbox
 from roverbt.modes import Mode, get_mode
 from roverbt.perception.lane import DEFAULT_ROIS, LaneResult
 from roverbt.perception.lane_estimate import LaneEstimate
-from roverbt.stamped import Stamped
 
 
 def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands: int | tuple[int, ...] = 3,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from roverbt import keys
+from roverbt.common import keys
 from roverbt.perception.road_facts import RoadObjects
 
 

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseMap, load_course
 from roverbt.hardware.sim.renderer import Renderer
-from roverbt.hardware.sim.world import World, load_world
 
 
 @pytest.fixture(scope="session")
-def world() -> World:
-    return load_world()
+def world() -> CourseMap:
+    return load_course()
 
 
 @pytest.fixture(scope="session")
@@ -21,11 +21,11 @@ def camera() -> CameraModel:
 
 
 @pytest.fixture(scope="session")
-def renderer(world: World, camera: CameraModel) -> Renderer:
+def renderer(world: CourseMap, camera: CameraModel) -> Renderer:
     return Renderer(world, camera)
 
 
-def lane_pose(world: World, s: float, dl: float = 0.0, dyaw: float = 0.0) -> tuple[float, float, float]:
+def lane_pose(world: CourseMap, s: float, dl: float = 0.0, dyaw: float = 0.0) -> tuple[float, float, float]:
     """A pose on the outer lane centre at arc length ``s``, shifted ``dl`` left and turned ``dyaw`` rad."""
     x, y, h = world.track.pose_at(s, world.lane_centre_offset() + dl)
     return x, y, h + dyaw

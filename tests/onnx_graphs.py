@@ -9,7 +9,7 @@ import numpy as np
 onnx = __import__("pytest").importorskip("onnx")
 from onnx import TensorProto, helper, numpy_helper  # noqa: E402
 
-from roverbt.perception.road_classes import ROAD_CLASSES  # noqa: E402
+from roverbt.common.road_classes import ROAD_CLASSES  # noqa: E402
 
 
 def constant_model(path: Path, output: np.ndarray, input_shape: tuple = (1, 3, 640, 640),

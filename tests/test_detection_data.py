@@ -11,24 +11,24 @@ import numpy as np
 import pytest
 import yaml
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseMap
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.hardware.sim.detection_frames import DetectionFrames, split_labels
 from roverbt.hardware.sim.prop_boxes import prop_boxes
 from roverbt.hardware.sim.renderer import Renderer
-from roverbt.hardware.sim.world import World
 from roverbt.perception.letterbox import letterbox
-from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.perception.yolo_dataset import iter_split, read_names, write_data_yaml, write_split
 from roverbt.perception.yolo_decode import iou_matrix
 
 
-def _pose_before(world: World, prop: dict, distance: float, lateral: float = -0.18) -> tuple[float, float, float]:
+def _pose_before(world: CourseMap, prop: dict, distance: float, lateral: float = -0.18) -> tuple[float, float, float]:
     """``distance`` straight back from the lane point abreast of the prop, facing the road's direction there."""
     x, y, h = world.track.pose_at(prop["s"], lateral)
     return x - distance * math.cos(h), y - distance * math.sin(h), h
 
 
-def _prop(world: World, **match) -> dict:
+def _prop(world: CourseMap, **match) -> dict:
     return next(p for p in world.props if all(p.get(k) == v for k, v in match.items()))
 
 
@@ -46,7 +46,7 @@ def _iou(a, b) -> float:
 
 
 @pytest.mark.parametrize("distance", [0.9, 1.4, 2.2])
-def test_sign_label_is_the_rendered_face(world: World, renderer: Renderer, distance: float) -> None:
+def test_sign_label_is_the_rendered_face(world: CourseMap, renderer: Renderer, distance: float) -> None:
     sign = _prop(world, kind="park")
     pose = _pose_before(world, sign, distance)
     frame = renderer.render(pose, "red")
@@ -58,7 +58,7 @@ def test_sign_label_is_the_rendered_face(world: World, renderer: Renderer, dista
     assert box.distance_m == pytest.approx(distance, abs=0.03)
 
 
-def test_traffic_light_label_carries_the_lit_lamp(world: World, renderer: Renderer) -> None:
+def test_traffic_light_label_carries_the_lit_lamp(world: CourseMap, renderer: Renderer) -> None:
     light = _prop(world, type="traffic_light")
     pose = _pose_before(world, light, 1.0)
     for state in ("red", "green"):
@@ -69,7 +69,7 @@ def test_traffic_light_label_carries_the_lit_lamp(world: World, renderer: Render
         assert _iou(_mask_box(dark, box.box), box.box) > 0.7
 
 
-def test_crosswalk_label_covers_its_stripes(world: World, renderer: Renderer) -> None:
+def test_crosswalk_label_covers_its_stripes(world: CourseMap, renderer: Renderer) -> None:
     xw = world.props_of("crosswalk")[0]
     pose = _pose_before(world, xw, 0.9)
     (box,) = [b for b in prop_boxes(renderer, pose, "red") if b.name == "crosswalk"]
@@ -82,7 +82,7 @@ def test_crosswalk_label_covers_its_stripes(world: World, renderer: Renderer) ->
     assert box.distance_m == pytest.approx(0.9, abs=0.05)
 
 
-def test_props_mostly_out_of_frame_or_tiny_are_ignored_not_labels(world: World, renderer: Renderer) -> None:
+def test_props_mostly_out_of_frame_or_tiny_are_ignored_not_labels(world: CourseMap, renderer: Renderer) -> None:
     sign = _prop(world, kind="go")
     x, y, h = _pose_before(world, sign, 0.8)
     # Turned right until the sign is cut by the frame's left edge.
@@ -99,7 +99,7 @@ def test_props_mostly_out_of_frame_or_tiny_are_ignored_not_labels(world: World, 
     assert far and split_labels(far)[0] == []
 
 
-def test_frames_are_deterministic_per_seed_and_cover_every_class_and_empty_views(world: World) -> None:
+def test_frames_are_deterministic_per_seed_and_cover_every_class_and_empty_views(world: CourseMap) -> None:
     a = [f for f in itertools.islice(DetectionFrames(world, seed=3), 120)]
     b = [f for f in itertools.islice(DetectionFrames(world, seed=3), 5)]
     c = next(iter(DetectionFrames(world, seed=4)))
@@ -111,7 +111,7 @@ def test_frames_are_deterministic_per_seed_and_cover_every_class_and_empty_views
     assert 5 <= empty <= 45
 
 
-def test_yolo_layout_round_trip(tmp_path: Path, world: World) -> None:
+def test_yolo_layout_round_trip(tmp_path: Path, world: CourseMap) -> None:
     frames = list(itertools.islice(DetectionFrames(world, seed=5), 12))
     assert write_split(tmp_path, "val", frames, ROAD_CLASSES) == 12
     data = yaml.safe_load(write_data_yaml(tmp_path, ROAD_CLASSES, ["val"]).read_text())
@@ -130,7 +130,7 @@ def test_yolo_layout_round_trip(tmp_path: Path, world: World) -> None:
                                             abs=1e-5)
 
 
-def test_letterbox_places_and_maps_back(world: World) -> None:
+def test_letterbox_places_and_maps_back(world: CourseMap) -> None:
     image = np.random.default_rng(0).integers(0, 255, (480, 640, 3), np.uint8)
     out, place = letterbox(image, (256, 320))
     assert out.shape == (256, 320, 3) and (place.scale, place.pad_x, place.pad_y) == (0.5, 0.0, 8.0)
@@ -141,7 +141,7 @@ def test_letterbox_places_and_maps_back(world: World) -> None:
     assert place.pad_x == 0 and place.pad_y == 200.0 and tall.shape == (640, 320, 3)
 
 
-def test_a_different_camera_mount_moves_the_labels_with_the_picture(world: World) -> None:
+def test_a_different_camera_mount_moves_the_labels_with_the_picture(world: CourseMap) -> None:
     cam = CameraModel(pitch_deg=30.0)
     r = Renderer(world, cam)
     sign = _prop(world, kind="right")
@@ -152,9 +152,9 @@ def test_a_different_camera_mount_moves_the_labels_with_the_picture(world: World
     assert _iou(_mask_box(blue, box.box), box.box) > 0.8
 
 
-def test_traffic_light_can_be_scripted_and_the_detector_sees_each_state(world: World, camera: CameraModel) -> None:
+def test_traffic_light_can_be_scripted_and_the_detector_sees_each_state(world: CourseMap, camera: CameraModel) -> None:
+    from roverbt.common.course import CourseError
     from roverbt.hardware.sim.backend import SimCar
-    from roverbt.hardware.sim.world import WorldError
     from roverbt.perception.object_detector import ObjectDetector
 
     light = _prop(world, type="traffic_light")
@@ -166,18 +166,18 @@ def test_traffic_light_can_be_scripted_and_the_detector_sees_each_state(world: W
         car.time = t
         seen.append(detector.process(car.render(), t).traffic_light)
     assert seen == ["green", "red", "green"]
-    with pytest.raises(WorldError, match="states must be one of"):
+    with pytest.raises(CourseError, match="states must be one of"):
         car.script_light([(0.0, "amber")])
-    with pytest.raises(WorldError, match="times must rise"):
+    with pytest.raises(CourseError, match="times must rise"):
         car.script_light([(3.0, "red"), (1.0, "green")])
 
 
 def test_a_world_file_can_script_the_light(tmp_path: Path) -> None:
-    from roverbt.hardware.sim.world import default_world_path, load_world
+    from roverbt.common.course import default_course_path, load_course
 
-    data = yaml.safe_load(default_world_path().read_text())
+    data = yaml.safe_load(default_course_path().read_text())
     data["traffic_light"]["script"] = [[0, "green"], [12.5, "red"]]
     path = tmp_path / "w.yaml"
     path.write_text(yaml.safe_dump(data))
-    w = load_world(path)
+    w = load_course(path)
     assert [w.light_state(t) for t in (0.0, 12.4, 12.5, 100.0)] == ["green", "green", "red", "red"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roverbt import keys
+from roverbt.common import keys
 from roverbt.perception.detection_metrics import Box, DetectionTally, average_precision, match_frame
 from roverbt.perception.object_detector import Detection
 from roverbt.perception.road_facts import RoadObjects

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from roverbt.cli import main
+from roverbt.common.course import CourseMap
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.hardware.sim.detection_frames import split_labels
 from roverbt.hardware.sim.prop_boxes import prop_boxes
 from roverbt.hardware.sim.renderer import Renderer
-from roverbt.hardware.sim.world import World
 from roverbt.perception.object_detector import DEFAULT_MODEL
-from roverbt.perception.road_classes import ROAD_CLASSES
 from tests.onnx_graphs import constant_model, ultralytics_names, yolov5_rows
 
 
@@ -25,7 +25,7 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def _write_view(path: Path, renderer: Renderer, world: World, s: float, light: str = "red") -> list[str]:
+def _write_view(path: Path, renderer: Renderer, world: CourseMap, s: float, light: str = "red") -> list[str]:
     """Renders the view from the outer lane at arc length ``s``; returns the classes of the labels in it."""
     pose = world.track.pose_at(s, -0.18)
     cv2.imwrite(str(path), cv2.cvtColor(renderer.render(pose, light), cv2.COLOR_RGB2BGR))
@@ -33,7 +33,8 @@ def _write_view(path: Path, renderer: Renderer, world: World, s: float, light: s
     return sorted({b.name for b in labels})
 
 
-def test_detect_lists_the_props_in_a_rendered_frame(tmp_path: Path, capsys, renderer: Renderer, world: World) -> None:
+def test_detect_lists_the_props_in_a_rendered_frame(tmp_path: Path, capsys, renderer: Renderer,
+                                                    world: CourseMap) -> None:
     light = next(p for p in world.props if p["type"] == "traffic_light")
     frame = tmp_path / "approach.png"
     expected = _write_view(frame, renderer, world, light["s"] - 0.9, "green")
@@ -53,7 +54,7 @@ def test_detect_lists_the_props_in_a_rendered_frame(tmp_path: Path, capsys, rend
     assert (tmp_path / "annotated" / "approach.jpg").is_file()
 
 
-def test_detect_text_output_and_unreadable_inputs(tmp_path: Path, capsys, renderer: Renderer, world: World) -> None:
+def test_detect_text_output_and_unreadable_inputs(tmp_path: Path, capsys, renderer: Renderer, world: CourseMap) -> None:
     sign = next(p for p in world.props if p.get("kind") == "park")
     good = tmp_path / "park.png"
     _write_view(good, renderer, world, sign["s"] - 1.0)
@@ -119,7 +120,7 @@ def test_dataset_writes_the_yolo_layout(tmp_path: Path, capsys) -> None:
     assert "test:" not in (tmp_path / "d" / "data.yaml").read_text()
 
 
-def test_detect_reads_every_frame_of_a_video(tmp_path: Path, capsys, renderer: Renderer, world: World) -> None:
+def test_detect_reads_every_frame_of_a_video(tmp_path: Path, capsys, renderer: Renderer, world: CourseMap) -> None:
     light = next(p for p in world.props if p["type"] == "traffic_light")
     video = tmp_path / "drive.mp4"
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 10, (640, 480))

@@ -7,10 +7,10 @@ import threading
 import py_trees
 import pytest
 
-from roverbt import keys
+from roverbt.common import keys
+from roverbt.common.stamped import Stamped
 from roverbt.config import Config, ConfigError
 from roverbt.inbox import Inbox
-from roverbt.stamped import Stamped
 
 
 def _read(path: str):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from roverbt import keys
+from roverbt.common import keys
 from roverbt.testing import TreeHarness, lane_estimate
 
 LOST = 0.6  # the default lost_timeout_s

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.perception.object_detector import Detection, ModelError, ObjectDetector
-from roverbt.perception.road_classes import ROAD_CLASSES
 from roverbt.worker_results import road_object_entries
 from tests.onnx_graphs import constant_model, ultralytics_names, yolov5_rows, yolov8_columns
 
@@ -119,8 +119,8 @@ def test_unusable_frames_are_skipped_and_counted(tmp_path: Path) -> None:
 def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -> None:
     import py_trees
 
-    from roverbt import keys
-    from roverbt.clock import SimClock
+    from roverbt.common import keys
+    from roverbt.common.clock import SimClock
     from roverbt.config import Config, ConfigError
     from roverbt.hardware.none import RecordingChassis
     from roverbt.hardware.robot import Robot

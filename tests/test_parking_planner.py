@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from roverbt.actions.trajectory_tracking import track
+from roverbt.common.geometry import Rect, footprint, overlap, relative
 from roverbt.hardware.sim.kinematics import Vehicle
-from roverbt.planning.geometry import Rect, footprint, overlap, relative
 from roverbt.planning.parking_planner import ParkingPlanner, PlanningError, first_contact
 from roverbt.planning.parking_scenes import SLOT_KINDS, default_scene, parking_scene
 

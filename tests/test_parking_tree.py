@@ -7,15 +7,15 @@ import math
 import py_trees
 import pytest
 
-from roverbt import keys
 from roverbt.actions.parking import ExecuteParking, LocateParkSign
+from roverbt.common import keys
+from roverbt.common.geometry import compose, relative
+from roverbt.common.stamped import Stamped
 from roverbt.config import Config
 from roverbt.hardware.sim.kinematics import Vehicle
 from roverbt.modes import Mode
 from roverbt.perception.park_sign import SignSighting
-from roverbt.planning.geometry import compose, relative
 from roverbt.planning.parking_scenes import default_scene
-from roverbt.stamped import Stamped
 from roverbt.testing import TreeHarness
 from roverbt.trees.parking import shared_planner
 
@@ -132,9 +132,9 @@ def test_parking_tree_searches_along_the_lane():
 
 def test_config_defaults_match_the_world():
     """The sign-to-slot offsets in the config are the default world's geometry."""
-    from roverbt.hardware.sim.world import load_world
+    from roverbt.common.course import load_course
 
-    world = load_world()
+    world = load_course()
     sign = next(p for p in world.props_of("sign") if p["kind"] == "park")
     pc = Config().parking
     for kind, offset in (("parallel", pc.parallel_from_sign), ("perpendicular", pc.perpendicular_from_sign)):

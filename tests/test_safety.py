@@ -11,9 +11,9 @@ import numpy as np
 import py_trees
 import pytest
 
-from roverbt import keys
 from roverbt.cli import _terminate
-from roverbt.clock import SimClock, WallClock
+from roverbt.common import keys
+from roverbt.common.clock import SimClock, WallClock
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.hardware.sim.backend import SimChassis

@@ -10,12 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import lane_pose
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseError, load_course
+from roverbt.common.track import Track
 from roverbt.hardware.sim.kinematics import Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
 from roverbt.hardware.sim.renderer import RenderOptions, world_to_car
-from roverbt.hardware.sim.track import Track
-from roverbt.hardware.sim.world import WorldError, load_world
 
 TRACK = Track.rounded_rectangle((2.0, 1.5), (3.6, 2.6), 0.9)
 
@@ -51,10 +51,10 @@ def test_track_must_close():
 def test_world_file_errors(tmp_path):
     bad = tmp_path / "w.yaml"
     bad.write_text("name: x\n")
-    with pytest.raises(WorldError, match="malformed"):
-        load_world(bad)
-    with pytest.raises(WorldError, match="cannot read"):
-        load_world(tmp_path / "none.yaml")
+    with pytest.raises(CourseError, match="malformed"):
+        load_course(bad)
+    with pytest.raises(CourseError, match="cannot read"):
+        load_course(tmp_path / "none.yaml")
 
 
 def test_camera_ground_roundtrip():

@@ -6,7 +6,7 @@ import py_trees
 
 from roverbt.actions.chassis import StopChassis
 from roverbt.actions.lane_following import BrakeToStop, FollowLane
-from roverbt.clock import Clock
+from roverbt.common.clock import Clock
 from roverbt.conditions.lane import LaneSeenWithin, LaneVisible
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot

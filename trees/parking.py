@@ -22,7 +22,7 @@ from roverbt.actions.parking import (
     script_displacement,
     vendor_parking_steps,
 )
-from roverbt.clock import Clock
+from roverbt.common.clock import Clock
 from roverbt.conditions.parking import ParkingFinished
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot

@@ -9,12 +9,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseMap, light_at, light_script
+from roverbt.common.geometry import Rect, footprint, overlap
 from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
-from roverbt.hardware.sim.world import World, light_at, light_script
-from roverbt.planning.geometry import Rect, footprint, overlap
 
 
 class SimChassis:
@@ -51,7 +51,7 @@ class SimCar:
         limits: chassis speed/acceleration limits.
     """
 
-    def __init__(self, world: World, kind: str, camera: CameraModel, seed: int = 0,
+    def __init__(self, world: CourseMap, kind: str, camera: CameraModel, seed: int = 0,
                  render_options: RenderOptions | None = None, start_jitter: bool = True,
                  texture_m_per_px: float = 0.002, limits: MotionLimits | None = None,
                  start: tuple[float, float, float] | None = None, odometry_drift: float = 0.01) -> None:

@@ -16,12 +16,12 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseMap, load_course
+from roverbt.common.road_classes import CROSSWALK, LIGHT_STATES
 from roverbt.hardware.sim.ground import paint_ground
 from roverbt.hardware.sim.prop_boxes import PropBox, prop_boxes
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions, degrade
-from roverbt.hardware.sim.world import World, load_world
-from roverbt.perception.road_classes import CROSSWALK, LIGHT_STATES
 
 MIN_VISIBLE_UPRIGHT = 0.6   # share of a sign's or light's face that must be in frame to be a label
 MIN_VISIBLE_CROSSWALK = 0.4
@@ -69,9 +69,9 @@ class DetectionFrames:
         distractors: draw distractor shapes (discs, squares, triangles) in some frames.
     """
 
-    def __init__(self, world: World | None = None, camera: CameraModel | None = None, seed: int = 0,
+    def __init__(self, world: CourseMap | None = None, camera: CameraModel | None = None, seed: int = 0,
                  empty_share: float = EMPTY_SHARE, distractors: bool = True) -> None:
-        self.world = world or load_world()
+        self.world = world or load_course()
         self.rng = np.random.default_rng(seed)
         self.empty_share = empty_share
         self.distractors = distractors

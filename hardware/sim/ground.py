@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from roverbt.hardware.sim.world import World
+from roverbt.common.course import CourseMap
 
 _SHIFT = 4  # fixed-point bits for sub-pixel polygon drawing
 
@@ -22,7 +22,7 @@ class GroundTexture:
 
 
 class _Painter:
-    def __init__(self, world: World, resolution_m: float) -> None:
+    def __init__(self, world: CourseMap, resolution_m: float) -> None:
         self.world = world
         self.res = resolution_m
         w, h = world.mat_size
@@ -51,7 +51,7 @@ class _Painter:
         self.strip(0.0, self.world.track.length, lat0, lat1, color)
 
 
-def paint_ground(world: World, resolution_m: float = 0.002) -> GroundTexture:
+def paint_ground(world: CourseMap, resolution_m: float = 0.002) -> GroundTexture:
     """Renders the world's ground markings into a texture.
 
     Args:
@@ -84,7 +84,7 @@ def paint_ground(world: World, resolution_m: float = 0.002) -> GroundTexture:
                          world_from_tex)
 
 
-def _paint_crosswalk(p: _Painter, world: World, xw: dict) -> None:
+def _paint_crosswalk(p: _Painter, world: CourseMap, xw: dict) -> None:
     white = world.colors["white"]
     s0 = xw["s"]
     length = float(xw.get("length", 0.3))
@@ -100,7 +100,7 @@ def _paint_crosswalk(p: _Painter, world: World, xw: dict) -> None:
         p.strip(s_line - width, s_line, -world.yellow_width / 2, -world.lane_width, white)
 
 
-def _paint_parking(p: _Painter, world: World) -> None:
+def _paint_parking(p: _Painter, world: CourseMap) -> None:
     white = world.colors["white"]
     line = 0.015
     for kind in ("parallel", "perpendicular"):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from roverbt.hardware.chassis_geometry import ChassisGeometry, geometry
+from roverbt.common.chassis_geometry import ChassisGeometry, geometry
 
 
 @dataclass(frozen=True)

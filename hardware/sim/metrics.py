@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roverbt.common.course import CourseMap
 from roverbt.hardware.sim.kinematics import Vehicle
-from roverbt.hardware.sim.world import World
 
 
 @dataclass
@@ -19,7 +19,7 @@ class LaneMetrics:
     yellow line, or from on the road to beyond the road's inner edge.
     """
 
-    world: World
+    world: CourseMap
     lane: int = 0
     cross_track: float = 0.0
     departures: int = 0

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from roverbt.common.course import CourseMap
+from roverbt.common.road_classes import CROSSWALK
 from roverbt.hardware.sim.renderer import Billboard, Renderer, world_to_car
 from roverbt.hardware.sim.sprites import DISC_FILL, DISC_SIGNS
-from roverbt.hardware.sim.world import World
-from roverbt.perception.road_classes import CROSSWALK
 
 _GRID = 16  # samples per side of a crosswalk's ground rectangle
 
@@ -83,7 +83,7 @@ def upright_boxes(renderer: Renderer, pose: tuple[float, float, float], light_st
     return out
 
 
-def _crosswalk_samples(world: World) -> list[np.ndarray]:
+def _crosswalk_samples(world: CourseMap) -> list[np.ndarray]:
     """World points (N, 2) sampled over each crosswalk's striped area (computed once per world)."""
     key = id(world)
     if key not in _SAMPLES:

@@ -9,10 +9,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from roverbt.hardware.camera_model import CameraModel
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.course import CourseMap
 from roverbt.hardware.sim.ground import GroundTexture, paint_ground
 from roverbt.hardware.sim.sprites import prop_sprite
-from roverbt.hardware.sim.world import World
 
 POLE_WIDTH_M = 0.012
 LIGHT_WIDTH_M = 0.06  # traffic-light housing
@@ -90,7 +90,7 @@ class Renderer:
         ground: an already painted texture of the same world (renderers for several cameras share one).
     """
 
-    def __init__(self, world: World, camera: CameraModel, resolution_m: float = 0.002,
+    def __init__(self, world: CourseMap, camera: CameraModel, resolution_m: float = 0.002,
                  ground: GroundTexture | None = None) -> None:
         self.world = world
         self.camera = camera

@@ -1,4 +1,8 @@
-"""World description: the road loop, its markings, props and parking area, loaded from YAML data."""
+"""The course map: the road loop, its markings, props and parking area, loaded from one YAML file.
+
+The simulator builds its world from it; the controller reads from it only the prior it needs (where a
+slot lies from its sign, the obstacles around the slot) and finds everything else by perception and odometry.
+"""
 
 from __future__ import annotations
 
@@ -9,19 +13,19 @@ from typing import Any
 
 import yaml
 
-from roverbt.hardware.sim.track import Track
-from roverbt.perception.road_classes import LIGHT_STATES
+from roverbt.common.road_classes import LIGHT_STATES
+from roverbt.common.track import Track
 
 PROP_TYPES = ("crosswalk", "traffic_light", "sign")
 SIGN_KINDS = ("go", "right", "park")
 
 
-class WorldError(ValueError):
-    """A world file that cannot be used; the message says what is wrong."""
+class CourseError(ValueError):
+    """A course map that cannot be used; the message says what is wrong."""
 
 
 @dataclass
-class World:
+class CourseMap:
     """A loaded world. ``track`` is the yellow edge line; lanes lie to its right (inside the loop)."""
 
     name: str
@@ -70,11 +74,11 @@ class World:
         """World pose of a parking slot's frame: its centre, x along the road's direction of travel.
 
         Raises:
-            WorldError: when the world has no slot of that kind.
+            CourseError: when the world has no slot of that kind.
         """
         slot = self.parking.get(kind)
         if not slot:
-            raise WorldError(f"world {self.name!r} has no {kind} parking slot")
+            raise CourseError(f"world {self.name!r} has no {kind} parking slot")
         return self.track.pose_at(float(slot["s"]), float(slot["lateral"]))
 
     def slot_size(self, kind: str) -> tuple[float, float]:
@@ -96,48 +100,48 @@ def light_script(value: Any, where: str) -> tuple[tuple[float, str], ...]:
     """A traffic-light script from ``[[time_s, state], ...]`` with times rising and states red / green.
 
     Raises:
-        WorldError: when the entries are malformed.
+        CourseError: when the entries are malformed.
     """
     try:
         script = tuple((float(t), str(s)) for t, s in value)
     except (TypeError, ValueError):
-        raise WorldError(f"{where}: the light script must be a list of [time_s, state] pairs") from None
+        raise CourseError(f"{where}: the light script must be a list of [time_s, state] pairs") from None
     if not script or any(s not in LIGHT_STATES for _, s in script):
-        raise WorldError(f"{where}: light script states must be one of {LIGHT_STATES}")
+        raise CourseError(f"{where}: light script states must be one of {LIGHT_STATES}")
     if any(b[0] < a[0] for a, b in zip(script, script[1:], strict=False)):
-        raise WorldError(f"{where}: light script times must rise")
+        raise CourseError(f"{where}: light script times must rise")
     return script
 
 
 
-def default_world_path() -> Path:
-    return Path(str(resources.files("roverbt.hardware.sim") / "worlds" / "default.yaml"))
+def default_course_path() -> Path:
+    return Path(str(resources.files("roverbt.common") / "courses" / "default.yaml"))
 
 
 def _rgb(value: Any, name: str) -> tuple[int, int, int]:
     if not (isinstance(value, list | tuple) and len(value) == 3 and all(0 <= int(c) <= 255 for c in value)):
-        raise WorldError(f"colour {name!r} must be three numbers 0..255")
+        raise CourseError(f"colour {name!r} must be three numbers 0..255")
     return int(value[0]), int(value[1]), int(value[2])
 
 
-def load_world(path: str | Path | None = None) -> World:
+def load_course(path: str | Path | None = None) -> CourseMap:
     """Loads a world description.
 
     Args:
         path: a YAML file; None for the built-in default world.
 
     Raises:
-        WorldError: unreadable file or a missing / malformed entry.
+        CourseError: unreadable file or a missing / malformed entry.
     """
-    path = Path(path) if path is not None else default_world_path()
+    path = Path(path) if path is not None else default_course_path()
     try:
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
-        raise WorldError(f"cannot read world file {path}: {exc.strerror}") from None
+        raise CourseError(f"cannot read world file {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
-        raise WorldError(f"world file {path} is not valid YAML: {exc}") from None
+        raise CourseError(f"world file {path} is not valid YAML: {exc}") from None
     if not isinstance(data, dict):
-        raise WorldError(f"world file {path} must hold a mapping")
+        raise CourseError(f"world file {path} must hold a mapping")
     try:
         road = data["road"]
         loop = road["loop"]
@@ -146,16 +150,16 @@ def load_world(path: str | Path | None = None) -> World:
         colors = {k: _rgb(v, k) for k, v in data["colors"].items()}
         for needed in ("floor", "mat", "backdrop", "asphalt", "yellow", "white"):
             if needed not in colors:
-                raise WorldError(f"world file {path}: colours lack {needed!r}")
+                raise CourseError(f"world file {path}: colours lack {needed!r}")
         props = list(data.get("props") or [])
         for prop in props:
             if prop.get("type") not in PROP_TYPES:
-                raise WorldError(f"world file {path}: prop type {prop.get('type')!r} is not one of {PROP_TYPES}")
+                raise CourseError(f"world file {path}: prop type {prop.get('type')!r} is not one of {PROP_TYPES}")
             if prop["type"] == "sign" and prop.get("kind") not in SIGN_KINDS:
-                raise WorldError(f"world file {path}: sign kind {prop.get('kind')!r} is not one of {SIGN_KINDS}")
+                raise CourseError(f"world file {path}: sign kind {prop.get('kind')!r} is not one of {SIGN_KINDS}")
             prop["s"] = float(prop["s"]) % track.length
         start = data.get("start") or {}
-        return World(
+        return CourseMap(
             name=str(data.get("name", path.stem)),
             mat_size=(float(data["mat"]["size"][0]), float(data["mat"]["size"][1])),
             colors=colors,
@@ -176,7 +180,7 @@ def load_world(path: str | Path | None = None) -> World:
             light_script=light_script((data.get("traffic_light") or {})["script"], f"world file {path}")
             if (data.get("traffic_light") or {}).get("script") else (),
         )
-    except WorldError:
+    except CourseError:
         raise
     except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise WorldError(f"world file {path} is malformed: {type(exc).__name__}: {exc}") from None
+        raise CourseError(f"world file {path} is malformed: {type(exc).__name__}: {exc}") from None

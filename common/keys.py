@@ -1,6 +1,6 @@
 """Every blackboard key, with the type of value it holds. The one place keys are named.
 
-All values are :class:`roverbt.stamped.Stamped` wrappers around the type listed here. Perception
+All values are :class:`roverbt.common.stamped.Stamped` wrappers around the type listed here. Perception
 workers post through the staging inbox (:mod:`roverbt.inbox`); the runner commits the inbox before
 each tick, so the tree sees one consistent snapshot. Behaviours register READ access for what they read.
 """
