@@ -1,4 +1,4 @@
-"""The simulator as a backend: a car in a world, its chassis interface and its camera."""
+"""The simulator as a backend: a car in a world, its chassis interface, its camera and its other devices."""
 
 from __future__ import annotations
 
@@ -6,12 +6,22 @@ import math
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from roverbt.common.camera_model import CameraModel
 from roverbt.common.course import CourseMap, light_at, light_script
 from roverbt.common.geometry import Rect, footprint, overlap
+from roverbt.hardware.sim.devices import (
+    CAMERA_TILT_SERVO,
+    SimBattery,
+    SimBuzzer,
+    SimImu,
+    SimOdometry,
+    SimServos,
+    camera_pitch_deg,
+)
 from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
@@ -49,6 +59,13 @@ class SimCar:
         start_jitter: perturb the start pose (up to 3 cm sideways and 3 degrees) from the seed.
         texture_m_per_px: ground texture resolution.
         limits: chassis speed/acceleration limits.
+        start: the start pose (x, y, yaw); None: the world's start (jittered if ``start_jitter``).
+        odometry_drift: wheel odometry's scale error on each axis, drawn per run within +-this fraction.
+
+    Besides ``chassis`` the car offers the devices ``odometry_device``, ``buzzer``, ``servos``, ``battery`` and
+    ``imu`` (see :mod:`roverbt.hardware.sim.devices`), all on the car's sim time ``time``; ``devices()`` names
+    them. Bus servo 4 tilts the camera: ``camera`` is the camera model at the servo's current tilt, and frames
+    are rendered with it (renderers per 0.1 degree of tilt share one painted ground).
     """
 
     def __init__(self, world: CourseMap, kind: str, camera: CameraModel, seed: int = 0,
@@ -75,13 +92,52 @@ class SimCar:
         self.contacts = 0
         self._in_contact = False
         self.chassis = SimChassis()
-        self.renderer = Renderer(world, camera, texture_m_per_px)
+        self._base_camera = camera
+        # Renderers by the camera tilt in 0.1 degree steps from the configured pitch; all share one ground.
+        self._renderers: dict[int, Renderer] = {0: Renderer(world, camera, texture_m_per_px)}
+        self.distance_m = 0.0  # distance the chassis centre has travelled
         self.render_options = render_options
         self.metrics = LaneMetrics(world, lane=world.start_lane)
         self.metrics.update(self.vehicle)
         self.time = 0.0
         self.light_script: tuple[tuple[float, str], ...] = ()
         self._lock = threading.Lock()
+        self.odometry_device = SimOdometry(lambda: self.odometry)
+        self.buzzer = SimBuzzer(lambda: self.time)
+        self.servos = SimServos(lambda: self.time)
+        self.battery = SimBattery(lambda: self.time, lambda: self.distance_m, lambda: self.vehicle.speed)
+        self.imu = SimImu()
+
+    def devices(self) -> dict[str, object]:
+        """The devices this backend offers by their protocol names (the camera is :class:`SimCamera` over the car
+        in real-time runs, or :meth:`render` in lockstep)."""
+        return {"chassis": self.chassis, "odometry": self.odometry_device, "buzzer": self.buzzer,
+                "servos": self.servos, "battery": self.battery, "imu": self.imu}
+
+    def _tilt_step(self) -> int:
+        """The camera's pitch now, in 0.1 degree steps from the configured pitch."""
+        base = self._base_camera.pitch_deg
+        position = self.servos.position_at(CAMERA_TILT_SERVO, self.time)
+        pitch = base if position is None else camera_pitch_deg(position, base)
+        return round((pitch - base) * 10)
+
+    def _renderer_for(self, step: int) -> Renderer:
+        renderer = self._renderers.get(step)
+        if renderer is None:
+            first = self._renderers[0]
+            camera = replace(self._base_camera, pitch_deg=self._base_camera.pitch_deg + step / 10)
+            renderer = self._renderers.setdefault(step, Renderer(self.world, camera, ground=first.ground))
+        return renderer
+
+    @property
+    def renderer(self) -> Renderer:
+        """The renderer of the camera at its current tilt."""
+        return self._renderer_for(self._tilt_step())
+
+    @property
+    def camera(self) -> CameraModel:
+        """The camera model at the current tilt (the configured one while servo 4 holds the driving posture)."""
+        return self.renderer.camera
 
     def light_state(self) -> str:
         if self.light_script:
@@ -96,16 +152,21 @@ class SimCar:
         with self._lock:
             pose = self.vehicle.pose
             light = self.light_state()
-        return self.renderer.render(pose, light, self.render_options, self.rng)
+            step = self._tilt_step()
+        return self._renderer_for(step).render(pose, light, self.render_options, self.rng)
 
     def step(self, dt: float, substeps: int = 1) -> None:
         """Moves the car by ``dt`` under the chassis's current command and updates the metrics."""
         cmd = self.chassis.command
         h = dt / max(1, substeps)
         with self._lock:
+            v = self.vehicle
+            before = (v.vx, v.vy, v.wz)
             for _ in range(max(1, substeps)):
-                self.vehicle.step(cmd, h)
+                v.step(cmd, h)
                 self._integrate_odometry(h)
+                self.distance_m += v.speed * h
+            self.imu.update(before, (v.vx, v.vy, v.wz), dt)
             self.metrics.update(self.vehicle)
             self._check_contact()
             self.time += dt
