@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import py_trees
 from py_trees.common import Access, Status
@@ -10,7 +11,6 @@ from py_trees.common import Access, Status
 from roverbt.common import keys
 from roverbt.common.chassis_geometry import geometry
 from roverbt.common.clock import Clock
-from roverbt.config import LaneKeepingConfig
 from roverbt.hardware.robot import Robot
 
 
@@ -24,6 +24,37 @@ def pure_pursuit_curvature(target: tuple[float, float], pivot: float) -> float:
     dx, dy = target[0] - pivot, target[1]
     d2 = dx * dx + dy * dy
     return 0.0 if d2 < 1e-9 else 2.0 * dy / d2
+
+
+MAX_SPEED_M_S = 0.6  # the fastest a JetRover chassis is driven
+
+
+@dataclass(frozen=True)
+class LaneKeepingConfig:
+    """Lane keeping control.
+
+    Attributes:
+        speed_m_s: cruising speed when the line is seen in every band (the vendor drives at 0.15).
+        weak_speed_fraction: speed fraction when the line is seen in the weakest way (only the far band).
+        lookahead_m: pure-pursuit look-ahead distance from the car's pivot to the target on the lane centre.
+        line_offset_m: where the followed line lies, left of the lane centre (half the lane width).
+        stale_after_s: a lane observation older than this counts as no observation.
+        lost_timeout_s: after the line was last seen, the car brakes to a standstill within this time.
+        max_yaw_rate: |wz| limit of the lane-following command, rad/s (the vendor's is 0.8 at 0.15 m/s).
+    """
+
+    speed_m_s: float = 0.25
+    weak_speed_fraction: float = 0.4
+    lookahead_m: float = 0.30
+    line_offset_m: float = 0.18
+    stale_after_s: float = 0.25
+    lost_timeout_s: float = 0.6
+    max_yaw_rate: float = 1.5
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.speed_m_s <= MAX_SPEED_M_S:
+            raise ValueError(f"lane_keeping.speed_m_s {self.speed_m_s} must be greater than 0 and not above the "
+                             f"chassis limit of {MAX_SPEED_M_S} m/s")
 
 
 class FollowLane(py_trees.behaviour.Behaviour):

@@ -19,8 +19,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import table  # noqa: E402
 
-from roverbt.hardware.sim.detection_frames import DetectionFrames  # noqa: E402
 from roverbt.perception.object_detector import ModelError, ObjectDetector  # noqa: E402
+from roverbt.tools.detection_frames import DetectionFrames  # noqa: E402
 
 
 def measure(model: str | None, threads: int, frames: list[np.ndarray], names: str | None) -> dict[str, np.ndarray]:

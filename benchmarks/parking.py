@@ -33,11 +33,12 @@ class Row:
     fails: int = 0
     longest: float = 0.0
 
-    def request(self, pl, scene, kind: str, start, warm: bool) -> PlanResult | None:
-        """One plan request, recorded; None when it failed."""
+    def request(self, pl, scene, kind: str, start, warm_from: PlanResult | None = None) -> PlanResult | None:
+        """One plan request (a re-plan from ``warm_from``), recorded; None when it failed."""
+        warm = warm_from is not None
         try:
-            r = pl.plan(start, scene.goal, list(scene.obstacles), warm=warm, via=scene.via_for(kind, start, pl.n),
-                        fallback_via=scene.fallback_via_for(kind))
+            r = pl.plan(start, scene.goal, list(scene.obstacles), warm_from=warm_from,
+                        via=scene.via_for(kind, start, pl.n), fallback_via=scene.fallback_via_for(kind))
         except PlanningError as exc:
             self.fails += 1
             self.longest = max(self.longest, exc.longest_solve_ms)
@@ -63,10 +64,10 @@ def main() -> int:
             for _ in range(args.starts):
                 start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
                          scene.start[2] + math.radians(rng.uniform(-8, 8)))
-                r = row.request(pl, scene, kind, start, warm=False)
+                r = row.request(pl, scene, kind, start)
                 if r is not None:
                     x, y, th = r.trajectory.centre_pose(r.trajectory.state_at(1.0))
-                    row.request(pl, scene, kind, (x + 0.02, y - 0.02, th), warm=True)
+                    row.request(pl, scene, kind, (x + 0.02, y - 0.02, th), warm_from=r)
             cold, cold_it = row.times[False], row.iterations[False]
             warm, warm_it = row.times[True], row.iterations[True]
             c, wm = np.array(cold or [math.nan]), np.array(warm or [math.nan])

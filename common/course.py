@@ -20,6 +20,32 @@ PROP_TYPES = ("crosswalk", "traffic_light", "sign")
 SIGN_KINDS = ("go", "right", "park")
 
 
+@dataclass(frozen=True)
+class SlotPrior:
+    """What the controller may know of a parking slot beforehand: where it lies from its sign and what stands
+    around it. Everything else (where the sign is, where the car is) comes from perception and odometry.
+
+    Attributes:
+        kind: ``parallel`` or ``perpendicular``.
+        from_sign: the slot centre from the park sign's foot, (along the road, to its left), m.
+        length: the slot along the parked car's heading, m.
+        width: the slot across it, m.
+        lane_offset: the slot centre's distance from the arrival lane's centre line, m.
+        parked_car: (length, width) of the cars parked beside the slot.
+        gap: between the slot's end and a parked car beyond it, m.
+        wall: thickness of the kerb or end wall, m.
+    """
+
+    kind: str
+    from_sign: tuple[float, float]
+    length: float
+    width: float
+    lane_offset: float
+    parked_car: tuple[float, float]
+    gap: float
+    wall: float
+
+
 class CourseError(ValueError):
     """A course map that cannot be used; the message says what is wrong."""
 
@@ -80,6 +106,26 @@ class CourseMap:
         if not slot:
             raise CourseError(f"world {self.name!r} has no {kind} parking slot")
         return self.track.pose_at(float(slot["s"]), float(slot["lateral"]))
+
+    def slot_prior(self, kind: str) -> SlotPrior:
+        """The prior of slot ``kind``, measured from the course's park sign.
+
+        Raises:
+            CourseError: the course has no such slot, or no park sign.
+        """
+        self.slot_frame(kind)
+        slot = self.parking[kind]
+        signs = [p for p in self.props if p["type"] == "sign" and p.get("kind") == "park"]
+        if not signs:
+            raise CourseError(f"course {self.name!r} has no park sign to find its {kind} slot by")
+        sign = signs[0]
+        along = (float(slot["s"]) - sign["s"]) % self.track.length
+        left = float(slot["lateral"]) - float(sign.get("lateral", 0.0))
+        car = self.parking.get("parked_car") or {}
+        return SlotPrior(kind, (along, left), float(slot["length"]), float(slot["width"]),
+                         abs(float(slot["lateral"]) - self.lane_centre_offset(self.start_lane)),
+                         (float(car.get("length", 0.32)), float(car.get("width", 0.26))),
+                         float(self.parking.get("gap", 0.02)), float(self.parking.get("wall", 0.05)))
 
     def slot_size(self, kind: str) -> tuple[float, float]:
         """(length, width) of a slot: along and across the parked car."""

@@ -1,8 +1,12 @@
-"""Every blackboard key, with the type of value it holds. The one place keys are named.
+"""Blackboard keys: the :class:`Key` type, the registry of every key declared, and the keys shared by all layers.
 
-All values are :class:`roverbt.common.stamped.Stamped` wrappers around the type listed here. Perception
-workers post through the staging inbox (:mod:`roverbt.inbox`); the runner commits the inbox before
-each tick, so the tree sees one consistent snapshot. Behaviours register READ access for what they read.
+A key is declared once, where its writer lives: the perception outputs and the robot's sensor readings
+here, a mode's own keys in that mode's behaviours (``roverbt.actions.parking.keys``). Declaring a path
+twice with another meaning is an error, so every key has one source of truth.
+
+All values are :class:`roverbt.common.stamped.Stamped` wrappers around the type listed. Perception
+workers and sensors post through the staging inbox (:mod:`roverbt.inbox`); the runner commits the inbox
+before each tick, so the tree sees one consistent snapshot. Behaviours register READ access for what they read.
 """
 
 from __future__ import annotations
@@ -10,17 +14,35 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+_REGISTRY: dict[str, Key] = {}
+
 
 @dataclass(frozen=True)
 class Key:
-    """A blackboard key: its absolute path, the value type and what it means."""
+    """A blackboard key: its absolute path, the value type and what it means. Creating one registers it.
+
+    Raises:
+        ValueError: the path is not absolute, or is already declared with another type or meaning.
+    """
 
     path: str
     type: str
     doc: str
 
+    def __post_init__(self) -> None:
+        if not self.path.startswith("/") or self.path.endswith("/"):
+            raise ValueError(f"blackboard key {self.path!r} must be an absolute path such as /perception/lane")
+        known = _REGISTRY.setdefault(self.path, self)
+        if known != self:
+            raise ValueError(f"blackboard key {self.path} is already declared as {known.type}: {known.doc}")
+
     def __str__(self) -> str:
         return self.path
+
+
+def registered() -> tuple[Key, ...]:
+    """Every key declared so far in this process, by path."""
+    return tuple(_REGISTRY[p] for p in sorted(_REGISTRY))
 
 
 LANE = Key("/perception/lane", "roverbt.perception.lane_estimate.LaneEstimate",
@@ -33,25 +55,14 @@ CROSSWALK_DISTANCE = Key("/perception/crosswalk_distance", "float | None",
                          "forward ground distance (m) to the nearest crosswalk's near edge, None when none is seen")
 RIGHT_SIGN = Key("/perception/right_sign", "roverbt.perception.object_detector.Detection | None",
                  "the right-turn sign in the latest frame (with its ground position), or None")
-POSE = Key("/perception/pose", "BodyPose | None", "body key points of the nearest person")
-HANDS = Key("/perception/hands", "list[Hand]", "hand key points")
-FACE = Key("/perception/face", "Face | None", "the nearest face")
 PARK_SIGN = Key("/perception/park_sign", "roverbt.perception.park_sign.SignSighting | None",
                 "the park sign in the latest frame: ground position in the car frame, or None (from the "
                 "detector, or the colour-and-shape finder)")
 ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]",
                "wheel-odometry pose (x, y, yaw) in the odom frame (where the run started)")
-PARKING_SIGN = Key("/parking/sign", "tuple[float, float]",
-                   "the park sign's foot in the odom frame, averaged over its sightings")
-PARKING_SLOT = Key("/parking/slot", "tuple[float, float, float]",
-                   "target pose of the parking slot in the odom frame, from the park sign's sightings")
-PARKING_RESULT = Key("/parking/result", "str", "how the parking manoeuvre ended: 'parked' or 'failed: REASON'")
 COMMAND = Key("/robot/command", "tuple[float, float, float]", "the chassis command (vx, vy, wz) last sent")
-SAFETY_STOP = Key("/safety/stop_reason", "str | None", "why the safety layer stopped the car, None when it did not")
-
-ALL_KEYS: tuple[Key, ...] = (LANE, OBJECTS, TRAFFIC_LIGHT, CROSSWALK_DISTANCE, RIGHT_SIGN, PARK_SIGN, POSE, HANDS, FACE,
-                             ODOMETRY, COMMAND,
-                             PARKING_SIGN, PARKING_SLOT, PARKING_RESULT, SAFETY_STOP)
+BATTERY = Key("/robot/battery", "float", "battery voltage, V")
+IMU = Key("/robot/imu", "roverbt.hardware.protocols.ImuReading", "accelerations (m/s^2) and angular rates (rad/s)")
 
 
 def read(client: Any, key: Key) -> Any:

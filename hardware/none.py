@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from typing import TextIO
+
+from roverbt.hardware.backends import BackendError, BackendRequest, BackendSpec, OpenBackend
 
 
 class RecordingChassis:
@@ -31,3 +34,17 @@ class RecordingChassis:
     def last_command(self) -> tuple[float, float, float] | None:
         return self.log[-1][1:] if self.log else None
 
+
+
+def open_none(request: BackendRequest) -> OpenBackend:
+    """Perception-only runs on a camera or a video: the commands the tree would send are recorded (and printed)."""
+    from roverbt.hardware.video_camera import VideoCamera
+
+    if request.camera is None:
+        raise BackendError("the none backend has no camera of its own: give --camera INDEX_OR_VIDEO")
+    camera = VideoCamera(request.camera)
+    chassis = RecordingChassis(request.now, echo=sys.stderr if request.echo else None)
+    return OpenBackend({"chassis": chassis}, camera, close=camera.close, summary=lambda: {"commands": len(chassis.log)})
+
+
+BACKEND = BackendSpec("none", "no robot: perception on a camera or video, commands printed, never sent", open_none)

@@ -1,46 +1,113 @@
-"""The robot as the trees see it: a chassis plus who currently owns its motion."""
+"""The robot as the trees see it: its devices, and who owns each actuator now."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
-from roverbt.hardware.protocols import Chassis
+from roverbt.hardware.protocols import Battery, Buzzer, Chassis, Imu, Odometry, Servos
+
+ACTUATORS = ("chassis", "buzzer", "servos")
 
 
-@dataclass
+class MissingDeviceError(ValueError):
+    """A mode needs a device the backend does not have."""
+
+
 class Robot:
-    """What actions command.
+    """What actions command: the chassis and whichever other devices the backend has.
 
-    Attributes:
+    Ownership is per actuator: the behaviour that commanded an actuator last owns it. A behaviour that
+    is terminated releases what it still owns (the chassis stops, the buzzer falls silent, servos hold),
+    so a preempting behaviour's command in the same tick is not undone.
+
+    Args:
         chassis: the velocity interface (already wrapped by the watchdog in real runs).
         kind: chassis type, ``mecanum``, ``ackermann`` or ``tank``; controllers adapt their law to it.
+        odometry, buzzer, servos, battery, imu: the other devices, None where the backend has none.
+        has_camera: the backend delivers camera frames.
+
+    Attributes:
         last_command: the latest (vx, vy, wz) a behaviour sent.
         last_motion: the latest non-zero command (what a braking behaviour slows down from).
-        motion_owner: the behaviour that sent the latest drive command. A behaviour that is
-            terminated stops the chassis only if it still owns the motion, so a preempting
-            behaviour's command in the same tick is not undone.
     """
 
-    chassis: Chassis
-    kind: str = "mecanum"
-    motion_owner: Any = None
-    last_command: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    last_motion: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    def __init__(self, chassis: Chassis, kind: str = "mecanum", *, odometry: Odometry | None = None,
+                 buzzer: Buzzer | None = None, servos: Servos | None = None, battery: Battery | None = None,
+                 imu: Imu | None = None, has_camera: bool = True) -> None:
+        self.chassis = chassis
+        self.kind = kind
+        self.odometry = odometry
+        self.buzzer = buzzer
+        self.servos = servos
+        self.battery = battery
+        self.imu = imu
+        self.has_camera = has_camera
+        self.owners: dict[str, Any] = {}
+        self.last_command: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.last_motion: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @classmethod
+    def from_devices(cls, chassis: Chassis, kind: str, devices: Mapping[str, Any], has_camera: bool = True) -> Robot:
+        """A robot on ``chassis`` (e.g. the watchdog over the backend's) with a backend's other devices by name."""
+        return cls(chassis, kind, odometry=devices.get("odometry"), buzzer=devices.get("buzzer"),
+                   servos=devices.get("servos"), battery=devices.get("battery"), imu=devices.get("imu"),
+                   has_camera=has_camera)
+
+    @property
+    def devices(self) -> frozenset[str]:
+        """The names of the devices this robot has."""
+        present = {"chassis": True, "odometry": self.odometry, "buzzer": self.buzzer, "servos": self.servos,
+                   "battery": self.battery, "imu": self.imu, "camera": self.has_camera}
+        return frozenset(name for name, device in present.items() if device)
+
+    def require(self, devices: tuple[str, ...], who: str, backend: str) -> None:
+        """Raises MissingDeviceError naming the first of ``devices`` this robot lacks."""
+        missing = [d for d in devices if d not in self.devices]
+        if missing:
+            raise MissingDeviceError(f"{who} needs {', '.join(missing)}, which the {backend} backend does not have "
+                                     f"(it has {', '.join(sorted(self.devices))})")
+
+    @property
+    def motion_owner(self) -> Any:
+        return self.owners.get("chassis")
 
     def drive(self, owner: Any, vx: float, vy: float, wz: float) -> None:
-        self.motion_owner = owner
+        self.owners["chassis"] = owner
         self.last_command = (float(vx), float(vy), float(wz))
         if any(self.last_command):
             self.last_motion = self.last_command
         self.chassis.drive(vx, vy, wz)
 
     def stop(self, owner: Any) -> None:
-        self.motion_owner = owner
+        self.owners["chassis"] = owner
         self.last_command = (0.0, 0.0, 0.0)
         self.chassis.stop()
 
+    def sound(self, owner: Any, frequency_hz: float, on_s: float, off_s: float = 0.0, repeat: int = 1) -> None:
+        """Sounds the buzzer (see :class:`roverbt.hardware.protocols.Buzzer`)."""
+        self.owners["buzzer"] = owner
+        self._need(self.buzzer, "buzzer").sound(frequency_hz, on_s, off_s, repeat)
+
+    def silence(self, owner: Any) -> None:
+        self.owners["buzzer"] = owner
+        self._need(self.buzzer, "buzzer").off()
+
+    def move_servos(self, owner: Any, positions: Mapping[int, int], duration_s: float) -> None:
+        self.owners["servos"] = owner
+        self._need(self.servos, "servos").move(positions, duration_s)
+
     def release(self, owner: Any) -> None:
-        """Stops the chassis if ``owner`` sent the latest command (a terminated behaviour cancels its motion)."""
-        if self.motion_owner is owner:
+        """Cancels what ``owner`` still owns: the chassis stops, the buzzer falls silent (servos hold)."""
+        if self.owners.get("chassis") is owner:
             self.stop(None)
+        if self.owners.get("buzzer") is owner and self.buzzer is not None:
+            self.silence(None)
+        if self.owners.get("servos") is owner:
+            self.owners["servos"] = None
+
+    @staticmethod
+    def _need(device: Any, name: str) -> Any:
+        if device is None:
+            raise MissingDeviceError(f"this robot has no {name}")
+        return device

@@ -161,3 +161,22 @@ class LaneDetector:
     def process(self, frame: np.ndarray, stamp: float) -> LaneResult:
         """Worker interface: ``stamp`` is carried by the caller; detection does not depend on it."""
         return self(frame)
+
+
+@dataclass(frozen=True)
+class LaneDetectionConfig:
+    """Lane line detection (the vendor algorithm's inputs).
+
+    Attributes:
+        color: colour entry of the thresholds file to follow.
+        lab_config: vendor-format ``lab_config.yaml``; None uses the thresholds shipped for the simulator.
+        rois: (row_min, row_max, col_min, col_max, weight) bands, nearest first. The course's, except
+            that the nearest band reaches three quarters of the width instead of half: a car that starts
+            close to the line and turned towards it sees the line right of the centre, where the
+            course's left-half bands miss it. (The far bands stay in the left half, where they cannot
+            catch the edge line's far side in a curve.)
+    """
+
+    color: str = "yellow"
+    lab_config: str | None = None
+    rois: tuple[Roi, ...] = ((450, 480, 0, 480, 0.7), *DEFAULT_ROIS[1:])

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import ast
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -19,11 +19,11 @@ import yaml
 
 from roverbt.common.camera_model import CameraModel
 from roverbt.common.road_classes import ROAD_CLASSES
+from roverbt.models import model_path
 from roverbt.perception.letterbox import Letterbox, letterbox
 from roverbt.perception.road_facts import RoadObjects
 from roverbt.perception.yolo_decode import LayoutError, decode, nms, output_layout
 
-DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "road_detector.onnx"
 DEFAULT_INPUT = (640, 640)  # for models whose input size is dynamic and not in their metadata
 MIN_FRAME_SIDE = 16
 
@@ -121,6 +121,33 @@ def _session(path: Path, threads: int) -> Any:
         raise ModelError(f"{path}: not a usable ONNX model ({reason[:160]})") from None
 
 
+def _box_bottom_heights() -> dict[str, float]:
+    return {"go": 0.12, "right": 0.12, "park": 0.12, "red": 0.18, "green": 0.18, "crosswalk": 0.0}
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The road-object detector (onnxruntime).
+
+    Attributes:
+        model: ONNX file (ours or a YOLOv5 / YOLOv8 / YOLO11 export); None uses models/road_detector.onnx.
+        names: class-names file (a data.yaml, or one name per line) for a model without ``names`` metadata.
+        confidence: lowest score a detection may have. The vendor uses 0.75; 0.3 was chosen on the validation
+            frames (seed 1) for the shipped model: precision 1.0 at recall 0.988 there (models/road_detector.md).
+        iou: NMS overlap above which the weaker box of a class is dropped.
+        threads: onnxruntime intra-op threads.
+        box_bottom_m: height above the ground of each class's box bottom edge, for ground distances: the sign
+            faces' lower edge, the traffic-light housing's lower edge, the crosswalk's near edge.
+    """
+
+    model: str | None = None
+    names: str | None = None
+    confidence: float = 0.3
+    iou: float = 0.45
+    threads: int = 2
+    box_bottom_m: dict[str, float] = field(default_factory=_box_bottom_heights)
+
+
 class ObjectDetector:
     """Perception worker: ``process(frame, stamp)`` -> :class:`RoadObjects`.
 
@@ -141,7 +168,7 @@ class ObjectDetector:
     def __init__(self, model: str | Path | None = None, names: str | Path | None = None, confidence: float = 0.5,
                  iou: float = 0.45, threads: int = 2, camera: CameraModel | None = None,
                  box_bottom_m: dict[str, float] | None = None) -> None:
-        path = Path(model) if model is not None else DEFAULT_MODEL
+        path = Path(model) if model is not None else model_path("road_detector.onnx")
         if not path.is_file():
             raise ModelError(f"{path}: no such model file" + (" (pass --model FILE)" if model is None else ""))
         self.path = path

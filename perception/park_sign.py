@@ -39,6 +39,28 @@ class SignSighting:
         return {"x_m": round(self.x_m, 3), "y_m": round(self.y_m, 3), "box": list(self.box)}
 
 
+PARK_SIGN_FINDERS = ("colour", "detector")
+
+
+@dataclass(frozen=True)
+class ParkSignConfig:
+    """The park-sign worker.
+
+    Attributes:
+        finder: what finds the park sign: ``colour`` (a blue square, by colour and corners) or ``detector``
+            (the road-object detector's ``park`` box, see the ``detector`` section). Either way the sign's
+            foot comes from the face's lower edge measured in colour, to the pixel.
+        face_bottom_m: height of the park sign face's lower edge above the ground.
+    """
+
+    finder: str = "colour"
+    face_bottom_m: float = 0.12
+
+    def __post_init__(self) -> None:
+        if self.finder not in PARK_SIGN_FINDERS:
+            raise ValueError(f"park_sign.finder must be 'colour' or 'detector', not {self.finder!r}")
+
+
 class ParkSignFinder:
     """Perception worker: ``process(frame, stamp)`` -> :class:`SignSighting` or None.
 

@@ -1,7 +1,7 @@
 """What the trees use from one frame's detections: the light's state, the nearest crosswalk, the signs.
 
 The detector's worker result, :class:`RoadObjects`, carries the detections and derives these facts;
-:mod:`roverbt.worker_results` posts each under its own blackboard key.
+the road-objects worker (:mod:`roverbt.perception.workers`) posts each under its own blackboard key.
 """
 
 from __future__ import annotations

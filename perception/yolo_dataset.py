@@ -5,17 +5,28 @@ classes, so the same data trains our detector or any off-the-shelf YOLO.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
+from typing import Protocol
 
 import cv2
 import numpy as np
 import yaml
 
-from roverbt.hardware.sim.detection_frames import LabelledFrame
-
 SPLITS = ("train", "val", "test")
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
+
+
+class Label(Protocol):
+    name: str
+    box: tuple[float, float, float, float]
+
+
+class LabelledFrame(Protocol):
+    """An image and its labels (class name and pixel box ``x1, y1, x2, y2`` each), e.g. a simulator frame."""
+
+    image: np.ndarray
+    labels: Sequence[Label]
 
 
 class DatasetError(ValueError):

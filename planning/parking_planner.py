@@ -9,8 +9,9 @@ starts from a scripted initial guess, and if that fails too the request fails wi
 from __future__ import annotations
 
 import math
+import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -79,6 +80,8 @@ class PlanResult:
     warm: bool
     attempts: int
     longest_solve_ms: float = 0.0
+    solution: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+    """The solver's primal and dual solution and the clearances it kept: what a re-plan warm-starts from."""
 
 
 class ParkingPlanner:
@@ -114,7 +117,7 @@ class ParkingPlanner:
         self.n = max(self.n, 10 * len(phases))
         self.n -= self.n % len(phases)
         self._build()
-        self._last: dict[str, np.ndarray] | None = None
+        self._lock = threading.Lock()  # one solve at a time: the CasADi solvers are not re-entrant
 
     def _build(self) -> None:
         m, n = self.model, self.n
@@ -304,12 +307,13 @@ class ParkingPlanner:
                 raise PlanningError("bad_request", f"the slot is too small for the car: parked there it would "
                                                    f"come within {self.clearance * 100:.1f} cm of an obstacle")
 
-    def plan(self, start: Pose, goal: Pose, obstacles: list[Rect], warm: bool = True,
+    def plan(self, start: Pose, goal: Pose, obstacles: list[Rect], warm_from: PlanResult | None = None,
              via: list[Pose] | None = None, fallback_via: list[Pose] | None = None) -> PlanResult:
-        """Plans from ``start`` to ``goal`` (chassis-centre poses, plan frame).
+        """Plans from ``start`` to ``goal`` (chassis-centre poses, plan frame). Thread-safe: requests are solved
+        one at a time, and nothing of one request carries over to the next unless it is passed in.
 
         Args:
-            warm: start from the previous solution when there is one (re-planning).
+            warm_from: an earlier plan of this planner to start from (re-planning).
             via: poses for the scripted initial guess (e.g. beside the slot), or a whole path of one pose
                 per node.
             fallback_via: another scripted guess, tried last.
@@ -318,11 +322,17 @@ class ParkingPlanner:
             PlanningError: bad_request, infeasible or timed_out.
         """
         self.check_request(start, goal, obstacles)
+        with self._lock:
+            return self._plan(start, goal, obstacles, warm_from.solution if warm_from is not None else None, via,
+                              fallback_via)
+
+    def _plan(self, start: Pose, goal: Pose, obstacles: list[Rect], last: dict[str, np.ndarray] | None,
+              via: list[Pose] | None, fallback_via: list[Pose] | None) -> PlanResult:
         s_ref, g_ref = self._ref_pose(start), self._ref_pose(goal)
         g_ref = (g_ref[0], g_ref[1], s_ref[2] + wrap(g_ref[2] - s_ref[2]))
         attempts = []
-        if warm and self._last is not None:
-            attempts.append(("warm", self._last["x"], self._last["lam_g"], self._last["lam_x"]))
+        if last:
+            attempts.append(("warm", last["x"], last["lam_g"], last["lam_x"]))
         # Guesses are built only when their attempt comes up: most requests succeed on the first.
         if via:
             attempts.append(("scripted", lambda: self._guess(s_ref, g_ref, [self._ref_pose(v) for v in via]), None,
@@ -335,9 +345,9 @@ class ParkingPlanner:
         last_status = ""
         n_obs = len(obstacles)
         clearance = np.full(n_obs, self.clearance)
-        if warm and self._last is not None and len(self._last["clearance"]) == n_obs:
+        if last and len(last["clearance"]) == n_obs:
             # A re-plan starts with the clearances its predecessor needed.
-            clearance = np.maximum(clearance, self._last["clearance"])
+            clearance = np.maximum(clearance, last["clearance"])
         # The slot bounds how much room a plan can keep from each obstacle: never ask for more than the
         # goal itself has.
         body_goal = footprint(goal, self.length, self.width)
@@ -382,10 +392,10 @@ class ParkingPlanner:
             if touches:
                 last_status = "contact between nodes"
                 continue
-            self._last = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
-                          "clearance": clearance.copy()}
+            solution = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
+                        "clearance": clearance.copy()}
             return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
-                              name.startswith("warm"), tries, longest * 1e3)
+                              name.startswith("warm"), tries, longest * 1e3, solution)
         reason = "timed_out" if "Time" in last_status or "Wall" in last_status else "infeasible"
         raise PlanningError(reason, f"no parking plan found ({last_status or 'no attempt'}) after "
                                     f"{(time.perf_counter() - started) * 1e3:.0f} ms", longest * 1e3)

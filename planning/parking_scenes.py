@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from roverbt.common.chassis_geometry import geometry
+from roverbt.common.course import CourseMap, SlotPrior, load_course
 from roverbt.common.geometry import Pose, Rect
 
 SLOT_KINDS = ("parallel", "perpendicular")
@@ -95,14 +97,14 @@ def parking_scene(kind: str, slot_length: float, slot_width: float, lane_offset:
 
 
 def two_arc_parallel_path(start: Pose, goal: Pose, intervals: int, radius: float = 0.42,
-                          wheelbase: float = 0.213) -> list[Pose]:
+                          wheelbase: float | None = None) -> list[Pose]:
     """Chassis-centre poses of the textbook Ackermann parallel manoeuvre, as three equal phases of nodes:
     drive forward to beside the bay, reverse along two opposite arcs of ``radius`` into it, stand.
 
     Poses are in the slot frame (goal heading 0, arrival lane at +y); the arcs are laid for the rear axle.
     """
     per = intervals // 3
-    half = wheelbase / 2
+    half = (geometry("ackermann").wheelbase_m if wheelbase is None else wheelbase) / 2
     gx, gy = goal[0] - half, goal[1]
     sx, sy = start[0] - half * math.cos(start[2]), start[1] - half * math.sin(start[2])
     d = max(0.05, min(sy - gy, 3.5 * radius))
@@ -126,11 +128,16 @@ def two_arc_parallel_path(start: Pose, goal: Pose, intervals: int, radius: float
     return [(x + half * math.cos(th), y + half * math.sin(th), th) for x, y, th in ref]
 
 
-def default_scene(kind: str) -> ParkingScene:
-    """The scenes of the default world: a 0.90 x 0.32 m bay one lane over, a 0.42 x 0.34 m slot beyond it."""
-    if kind == "parallel":
-        return parking_scene("parallel", 0.90, 0.32, 0.36)
-    return parking_scene("perpendicular", 0.42, 0.34, 0.78)
+def scene_for(prior: SlotPrior) -> ParkingScene:
+    """The scene of a slot as the course map describes it."""
+    return parking_scene(prior.kind, prior.length, prior.width, prior.lane_offset, *prior.parked_car, prior.gap,
+                         prior.wall)
+
+
+def default_scene(kind: str, course: CourseMap | None = None) -> ParkingScene:
+    """The scene of slot ``kind`` in ``course`` (default: the built-in course: a 0.90 x 0.32 m bay one lane
+    over, a 0.42 x 0.34 m slot beyond it)."""
+    return scene_for((course or load_course()).slot_prior(kind))
 
 
 def planner_for(chassis: str, scene: ParkingScene, cap_s: float = 0.5):

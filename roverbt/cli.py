@@ -12,6 +12,7 @@ from typing import Any, NoReturn
 import py_trees
 import yaml
 
+from roverbt.backends import available_backends
 from roverbt.cli_detector import (
     InputError,
     add_dataset_parser,
@@ -24,22 +25,32 @@ from roverbt.common.chassis_geometry import CHASSIS_TYPES
 from roverbt.common.clock import SimClock, WallClock
 from roverbt.common.course import CourseError
 from roverbt.config import Config, ConfigError, load_config
+from roverbt.hardware.backends import BackendError, BackendRequest
 from roverbt.hardware.none import RecordingChassis
-from roverbt.hardware.robot import Robot
+from roverbt.hardware.robot import MissingDeviceError, Robot
 from roverbt.hardware.video_camera import CameraOpenError
 from roverbt.lockstep import LockstepRunner, StopAfter
-from roverbt.modes import MODES, UnknownModeError, get_mode
-from roverbt.parking_plot import PlotError
+from roverbt.modes import (
+    BuildContext,
+    ModeOptionError,
+    ModeSpec,
+    RunOption,
+    TrialRequest,
+    UnknownModeError,
+    available_modes,
+    get_mode,
+)
 from roverbt.perception.lab_config import LabConfigError
 from roverbt.perception.object_detector import ModelError
 from roverbt.perception.yolo_dataset import DatasetError
-from roverbt.planning.parking_scenes import SLOT_KINDS
+from roverbt.plugins import PluginError
 from roverbt.recorder import Recorder, RecorderError
-from roverbt.session import blackboard_snapshot
+from roverbt.session import TreeSession, blackboard_snapshot
+from roverbt.workers import UnknownWorkerError
 
-USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, RecorderError, CameraOpenError,
-                PlotError, ModelError, DatasetError, InputError)
-MAX_SPEED_M_S = 0.6
+USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, UnknownWorkerError, RecorderError,
+                CameraOpenError, ModelError, DatasetError, InputError, PluginError, BackendError, MissingDeviceError,
+                ModeOptionError)
 
 
 class UsageError(ValueError):
@@ -94,50 +105,76 @@ def build_parser() -> argparse.ArgumentParser:
     limit.add_argument("--laps", type=_int_at_least(1), help="stop after N laps (default: 1 in the simulator)")
     limit.add_argument("--ticks", type=_int_at_least(1), help="stop after N ticks")
     limit.add_argument("--duration", type=_positive_float, metavar="S", help="stop after S seconds")
+    limit.add_argument("--trials", type=_int_at_least(1),
+                       help="run the mode's trials in the simulator (modes that have them, e.g. parking)")
     run.add_argument("--seed", type=_int_at_least(0), default=0,
                      help="seeds the start pose and camera noise (default 0)")
-    run.add_argument("--speed", type=_positive_float, metavar="M_PER_S",
-                     help=f"cruising speed, up to {MAX_SPEED_M_S} (default from the config)")
     run.add_argument("--json", action="store_true", help="print only one JSON object with the run's figures")
     run.add_argument("--record", metavar="FILE", help="write one JSON line per tick to FILE")
     run.add_argument("--config", metavar="FILE", help="YAML file overriding settings (see `roverbt config`)")
     run.add_argument("--lab-config", metavar="FILE", help="vendor-format lab_config.yaml colour thresholds")
-    run.add_argument("--world", metavar="FILE", help="simulator world description (default: built-in)")
+    run.add_argument("--world", metavar="FILE", help="course map the simulator builds its world from and the "
+                                                    "controller reads its prior from (default: built-in)")
+    run.add_argument("--backend", choices=tuple(available_backends()),
+                     help="what the commands drive: sim (default) or none (with --camera: printed, not sent)")
     run.add_argument("--realtime", action="store_true",
                      help="run the simulator in wall-clock time with camera and worker threads")
     run.add_argument("--camera", metavar="SOURCE",
-                     help="perception from a real camera index or a video file; commands are printed "
-                          "(no robot backend yet)")
+                     help="perception from a real camera index or a video file (backend none: commands printed)")
     run.add_argument("--no-view", action="store_true", help="no live terminal view")
-    parking = run.add_argument_group("parking mode")
-    parking.add_argument("--slot", choices=SLOT_KINDS, help="parking slot (default from the config: parallel)")
-    parking.add_argument("--trials", type=_int_at_least(1),
-                         help="parking trials from random starts (+-20 cm along, +-10 cm across, +-8 deg)")
-    parking.add_argument("--baseline", choices=("vendor",),
-                         help="also run the vendor's timed manoeuvre from the same starts")
-    parking.add_argument("--plot", metavar="FILE", help="save a picture of the slot and the paths (PNG)")
+    seen: dict[str, RunOption] = {}
+    for mode in available_modes().values():
+        group = None
+        for option in mode.options:
+            if option.flag in seen:
+                continue
+            seen[option.flag] = option
+            group = group or run.add_argument_group(f"{mode.name} mode")
+            kwargs: dict[str, Any] = {"help": option.help, "dest": option.dest, "default": None}
+            if option.type is not None:
+                kwargs["type"] = option.type
+            if option.choices is not None:
+                kwargs["choices"] = option.choices
+            if option.metavar is not None:
+                kwargs["metavar"] = option.metavar
+            group.add_argument(option.flag, **kwargs)
     add_dataset_parser(sub, _int_at_least)
     add_detector_parsers(sub, _int_at_least)
     return parser
 
 
-def _config_for(args: argparse.Namespace) -> Config:
+def _mode_options(args: argparse.Namespace, mode: ModeSpec) -> dict[str, Any]:
+    """The mode's extra options by dest; another mode's option given on the command line is a usage error."""
+    mine = {o.dest for o in mode.options}
+    for other in available_modes().values():
+        for option in other.options:
+            if option.dest not in mine and getattr(args, option.dest, None) is not None:
+                raise UsageError(f"{option.flag} is an option of the {other.name} mode, not of {mode.name}")
+    values = {o.dest: getattr(args, o.dest, None) for o in mode.options}
+    if args.trials is None:
+        given = [o.flag for o in mode.options if o.trials_only and values[o.dest] is not None]
+        if given:
+            raise UsageError(f"{given[0]} goes with --trials N")
+    return values
+
+
+def _config_for(args: argparse.Namespace, mode: ModeSpec, options: dict[str, Any]) -> Config:
     config = load_config(args.config)
     overrides: dict[str, dict[str, Any]] = {}
-    if args.speed is not None:
-        if args.speed > MAX_SPEED_M_S:
-            raise UsageError(f"--speed {args.speed} is above the chassis limit of {MAX_SPEED_M_S} m/s")
-        overrides["lane_keeping"] = {"speed_m_s": args.speed}
+    for option in mode.options:
+        if option.config_field is not None and options[option.dest] is not None:
+            overrides.setdefault(mode.section, {})[option.config_field] = options[option.dest]
     if args.lab_config is not None:
         overrides["lane"] = {"lab_config": args.lab_config}
     if args.world is not None:
-        overrides["sim"] = {"world": args.world}
+        overrides["course"] = {"map": args.world}
     return config.with_overrides(overrides, "command line") if overrides else config
 
 
 def cmd_modes() -> int:
-    width = max(len(name) for name in MODES)
-    for name, mode in sorted(MODES.items()):
+    modes = available_modes()
+    width = max(len(name) for name in modes)
+    for name, mode in sorted(modes.items()):
         print(f"{name:<{width}}  {mode.description}")
     return 0
 
@@ -145,7 +182,8 @@ def cmd_modes() -> int:
 def cmd_tree(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
     clock = SimClock()
-    root = mode.build(Robot(RecordingChassis(clock.now), kind=args.chassis), Config(), clock)
+    context = BuildContext(Robot(RecordingChassis(clock.now), kind=args.chassis), Config(), clock)
+    root = mode.build(context)
     if args.format == "dot":
         print(py_trees.display.dot_tree(root, with_blackboard_variables=True).to_string())
     elif args.format == "ascii":
@@ -185,23 +223,25 @@ def _print_summary(summary: dict[str, Any]) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
-    config = _config_for(args)
-    parking_options = [name for name in ("slot", "trials", "baseline", "plot") if getattr(args, name) is not None]
-    if mode.name != "parking" and parking_options:
-        raise UsageError(f"--{parking_options[0]} is an option of the parking mode")
-    if mode.name == "parking" and not (args.realtime or args.camera):
-        summary = _run_parking_trials(args, config)
-        print(json.dumps(summary) if args.json else _parking_text(summary))
+    if args.trials is None and mode.trials is not None and not (
+            args.laps or args.ticks or args.duration or args.realtime or args.camera or args.backend):
+        args.trials = 1  # a mode with trials runs one when no other kind of run is asked for
+    options = _mode_options(args, mode)
+    config = _config_for(args, mode, options)
+    if args.trials is not None:
+        if args.realtime or args.camera or args.backend not in (None, "sim"):
+            raise UsageError("--trials runs in the lockstep simulator: drop --realtime, --camera and --backend")
+        report = mode.run_trials(TrialRequest(config, args.chassis, args.trials, args.seed, options))
+        print(json.dumps(report.summary) if args.json else report.text)
         return 0
     if args.camera is not None and args.realtime:
         raise UsageError("--camera already runs in real time; drop --realtime")
+    backend = args.backend or ("none" if args.camera is not None else "sim")
     show_view = sys.stdout.isatty() and not args.json and not args.no_view
-    if args.camera is not None:
-        summary = _run_camera(args, mode, config, show_view)
-    elif args.realtime:
-        summary = _run_sim_realtime(args, mode, config, show_view)
+    if backend == "sim" and not args.realtime:
+        summary = _run_lockstep(args, mode, config, options, show_view)
     else:
-        summary = _run_lockstep(args, mode, config, show_view)
+        summary = _run_realtime(args, mode, config, options, backend, show_view)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -209,10 +249,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_lockstep(args: argparse.Namespace, mode, config: Config, show_view: bool) -> dict[str, Any]:
+def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, options: dict[str, Any],
+                  show_view: bool) -> dict[str, Any]:
     until = StopAfter(laps=args.laps if args.laps or args.ticks or args.duration else 1, ticks=args.ticks,
                       duration_s=args.duration)
-    runner = LockstepRunner(mode, config, args.chassis, args.seed)
+    runner = LockstepRunner(mode, config, args.chassis, args.seed, options=options)
     recorder = Recorder(args.record) if args.record else None
     view = None
     if show_view:
@@ -241,120 +282,57 @@ def _run_lockstep(args: argparse.Namespace, mode, config: Config, show_view: boo
     return summary
 
 
-def _run_realtime(args, mode, config: Config, camera, chassis, show_view: bool, title: str,
-                  extra_threads=(), extra_summary=None, odometry=None) -> dict[str, Any]:
+def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, options: dict[str, Any], backend: str,
+                  show_view: bool) -> dict[str, Any]:
     from roverbt.realtime import RealtimeRunner
-    from roverbt.session import TreeSession
     from roverbt.watchdog import ChassisWatchdog
 
-    clock = WallClock()
-    watchdog = ChassisWatchdog(chassis, clock.now, config.safety.watchdog_timeout_s)
-    robot = Robot(watchdog, kind=args.chassis)
-    session = TreeSession(mode, robot, config, clock)
-    runner = RealtimeRunner(session, camera, watchdog, config.runner.tick_hz, clock.now, odometry)
-    recorder = Recorder(args.record) if args.record else None
-    view = None
-    if show_view:
-        from roverbt.view import LiveView
-
-        view = LiveView(title, config.runner.view_hz)
-    t0 = clock.now()
-
-    def on_tick(r: RealtimeRunner) -> None:
-        if recorder is not None:
-            recorder.write(_tick_record(r.ticks, clock.now() - t0, session, robot.last_command, None))
-        if view is not None:
-            view.update(session.root, r.ticks, _view_values({"frames": r.frames}))
-
-    duration = args.duration
-    if duration is None and args.ticks is not None:
-        duration = args.ticks / config.runner.tick_hz
-    try:
-        if view is not None:
-            with view:
-                summary = runner.run(duration, on_tick, extra_threads)
-        else:
-            summary = runner.run(duration, on_tick, extra_threads)
-    finally:
-        if recorder is not None:
-            recorder.close()
-    summary = {"mode": mode.name, "chassis": args.chassis, **summary}
-    if extra_summary is not None:
-        summary.update(extra_summary())
-    return summary
-
-
-def _run_sim_realtime(args, mode, config: Config, show_view: bool) -> dict[str, Any]:
-    import threading
-
-    from roverbt.common.course import load_course
-    from roverbt.hardware.sim.backend import SimCamera, SimCar, SimStepper
-    from roverbt.hardware.sim.renderer import RenderOptions
-
     if args.laps is not None:
-        raise UsageError("--laps is for lockstep runs; use --duration with --realtime")
-    sim = config.sim
-    car = SimCar(load_course(sim.world), args.chassis, config.camera, args.seed,
-                 RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness),
-                 texture_m_per_px=sim.texture_m_per_px)
+        raise UsageError("--laps is for lockstep runs in the simulator; use --duration")
     clock = WallClock()
-    stepper = SimStepper(car, threading.Event())
-
-    def sim_summary() -> dict[str, Any]:
-        stepper.stop_event.set()
-        m = car.metrics
-        return {"laps": m.laps, "departures": m.departures, "cross_track_rms_m": round(m.cross_track_rms, 4),
-                "cross_track_max_m": round(m.cross_track_max, 4), "distance_m": round(m.distance_m, 3)}
-
+    spec = available_backends()[backend]
+    opened = spec.open(BackendRequest(args.chassis, config, args.seed, args.camera, clock.now,
+                                      echo=not (show_view or args.json)))
     try:
-        return _run_realtime(args, mode, config, SimCamera(car, clock.now), car.chassis, show_view,
-                             f"roverbt run {mode.name} ({args.chassis}, simulator, real time)", (stepper,),
-                             sim_summary, odometry=lambda: car.odometry)
+        if opened.camera is None:
+            raise BackendError(f"the {backend} backend has no camera: give --camera INDEX_OR_VIDEO")
+        watchdog = ChassisWatchdog(opened.devices["chassis"], clock.now, config.safety.watchdog_timeout_s)
+        robot = Robot.from_devices(watchdog, args.chassis, opened.devices)
+        session = TreeSession(mode, robot, config, clock, options, backend=backend)
+        runner = RealtimeRunner(session, opened.camera, watchdog, config.runner.tick_hz, clock.now)
+        recorder = Recorder(args.record) if args.record else None
+        view = None
+        if show_view:
+            from roverbt.view import LiveView
+
+            where = "simulator, real time" if backend == "sim" else f"{backend} backend"
+            if args.camera is not None:
+                where += f", camera {args.camera}"
+            view = LiveView(f"roverbt run {mode.name} ({args.chassis}, {where})", config.runner.view_hz)
+        t0 = clock.now()
+
+        def on_tick(r: RealtimeRunner) -> None:
+            if recorder is not None:
+                recorder.write(_tick_record(r.ticks, clock.now() - t0, session, robot.last_command, None))
+            if view is not None:
+                view.update(session.root, r.ticks, _view_values({"frames": r.frames}))
+
+        duration = args.duration
+        if duration is None and args.ticks is not None:
+            duration = args.ticks / config.runner.tick_hz
+        try:
+            if view is not None:
+                with view:
+                    summary = runner.run(duration, on_tick, opened.threads)
+            else:
+                summary = runner.run(duration, on_tick, opened.threads)
+        finally:
+            if recorder is not None:
+                recorder.close()
     finally:
-        stepper.stop_event.set()
-
-
-def _run_camera(args, mode, config: Config, show_view: bool) -> dict[str, Any]:
-    from roverbt.hardware.video_camera import VideoCamera
-
-    if args.laps is not None:
-        raise UsageError("--laps needs the simulator; use --duration with --camera")
-    camera = VideoCamera(args.camera)
-    clock = WallClock()
-    chassis = RecordingChassis(clock.now, echo=None if show_view or args.json else sys.stderr)
-    summary = _run_realtime(args, mode, config, camera, chassis, show_view,
-                            f"roverbt run {mode.name} (camera {args.camera}, commands not sent)")
-    summary["commands"] = len(chassis.log)
-    return summary
-
-
-def _run_parking_trials(args: argparse.Namespace, config: Config) -> dict[str, Any]:
-    from roverbt.parking_trials import run_trials
-
-    if args.laps or args.ticks or args.duration:
-        raise UsageError("parking runs trials: use --trials N, not --laps/--ticks/--duration")
-    if args.slot:
-        config = config.with_overrides({"parking": {"slot": args.slot}}, "command line")
-    plotter = None
-    if args.plot:
-        from roverbt.parking_plot import check_writable
-
-        plotter = check_writable(args.plot)
-    summary, ours, theirs = run_trials(config, args.chassis, args.trials or 1, args.seed, args.baseline)
-    if plotter is not None:
-        from roverbt.common.course import load_course
-        from roverbt.parking_plot import save_plot
-
-        save_plot(args.plot, load_course(config.sim.world), config.parking.slot, args.chassis, ours, theirs)
-    return summary
-
-
-def _parking_text(summary: dict[str, Any]) -> str:
-    lines = [f"{k:<24} {v}" for k, v in summary.items() if k != "baseline"]
-    if "baseline" in summary:
-        lines.append("baseline (vendor timed manoeuvre, same starts):")
-        lines += [f"  {k:<22} {v}" for k, v in summary["baseline"].items() if k != "name"]
-    return "\n".join(lines)
+        opened.devices["chassis"].stop()
+        opened.close()
+    return {"mode": mode.name, "chassis": args.chassis, "backend": backend, **summary, **opened.summary()}
 
 
 def _terminate(signum: int, frame: Any) -> None:

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from roverbt.common.course import load_course
 from roverbt.common.road_classes import ROAD_CLASSES
-from roverbt.hardware.sim.detection_frames import DetectionFrames
 from roverbt.perception.yolo_dataset import SPLITS, write_data_yaml, write_split
+from roverbt.tools.detection_frames import DetectionFrames
 
 
 def add_dataset_parser(sub: argparse._SubParsersAction, int_at_least) -> None:
@@ -73,7 +73,7 @@ def make_detector(args: argparse.Namespace):
     import dataclasses
 
     from roverbt.config import load_config
-    from roverbt.modes import road_object_worker
+    from roverbt.perception.workers import make_road_detector
 
     config = load_config(args.config)
     dc = config.detector
@@ -82,7 +82,7 @@ def make_detector(args: argparse.Namespace):
         raise InputError(f"--conf {conf} must lie between 0 and 1")
     detector = dataclasses.replace(dc, model=args.model or dc.model, names=args.names or dc.names, confidence=conf,
                                    threads=args.threads or dc.threads)
-    return road_object_worker(dataclasses.replace(config, detector=detector))
+    return make_road_detector(config.replace(detector=detector))
 
 
 def _inputs(paths: list[str]) -> list[Path]:
@@ -180,7 +180,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
 def cmd_eval_detector(args: argparse.Namespace) -> int:
     import json
 
-    from roverbt.detector_eval import EVAL_SEED, evaluate_detector
+    from roverbt.tools.detector_eval import EVAL_SEED, evaluate_detector
 
     detector = make_detector(args)
     world = load_course(args.world) if args.world else None

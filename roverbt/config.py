@@ -1,6 +1,8 @@
-"""Every tunable in one place, with documented defaults; a YAML file may override any of them.
+"""The configuration: every tunable, in sections of documented defaults; a YAML file may override any of them.
 
-Override file layout mirrors the sections below, e.g.::
+The frame's own sections are here (camera, course, safety, sim, runner); each registered worker and mode
+adds the sections it declares (``lane``, ``detector``, ``park_sign``, ``lane_keeping``, ``parking``, ...),
+so ``roverbt config`` shows every one of them. Override file layout mirrors the sections, e.g.::
 
     lane_keeping:
       speed_m_s: 0.3
@@ -11,134 +13,19 @@ Override file layout mirrors the sections below, e.g.::
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import yaml
 
 from roverbt.common.camera_model import CameraModel
-from roverbt.perception.lane import DEFAULT_ROIS, Roi
 
 
 class ConfigError(ValueError):
     """An override file or value that cannot be used."""
-
-
-@dataclass(frozen=True)
-class LaneDetectionConfig:
-    """Lane line detection (the vendor algorithm's inputs).
-
-    Attributes:
-        color: colour entry of the thresholds file to follow.
-        lab_config: vendor-format ``lab_config.yaml``; None uses the thresholds shipped for the simulator.
-        rois: (row_min, row_max, col_min, col_max, weight) bands, nearest first. The course's, except
-            that the nearest band reaches three quarters of the width instead of half: a car that starts
-            close to the line and turned towards it sees the line right of the centre, where the
-            course's left-half bands miss it. (The far bands stay in the left half, where they cannot
-            catch the edge line's far side in a curve.)
-    """
-
-    color: str = "yellow"
-    lab_config: str | None = None
-    rois: tuple[Roi, ...] = ((450, 480, 0, 480, 0.7), *DEFAULT_ROIS[1:])
-
-
-@dataclass(frozen=True)
-class LaneKeepingConfig:
-    """Lane keeping control.
-
-    Attributes:
-        speed_m_s: cruising speed when the line is seen in every band (the vendor drives at 0.15).
-        weak_speed_fraction: speed fraction when the line is seen in the weakest way (only the far band).
-        lookahead_m: pure-pursuit look-ahead distance from the car's pivot to the target on the lane centre.
-        line_offset_m: where the followed line lies, left of the lane centre (half the lane width).
-        stale_after_s: a lane observation older than this counts as no observation.
-        lost_timeout_s: after the line was last seen, the car brakes to a standstill within this time.
-        max_yaw_rate: |wz| limit of the lane-following command, rad/s (the vendor's is 0.8 at 0.15 m/s).
-    """
-
-    speed_m_s: float = 0.25
-    weak_speed_fraction: float = 0.4
-    lookahead_m: float = 0.30
-    line_offset_m: float = 0.18
-    stale_after_s: float = 0.25
-    lost_timeout_s: float = 0.6
-    max_yaw_rate: float = 1.5
-
-
-@dataclass(frozen=True)
-class ParkingConfig:
-    """The parking mode.
-
-    Attributes:
-        slot: which slot to park in, ``parallel`` or ``perpendicular``.
-        search_speed_m_s: lane-following speed while looking for the park sign.
-        sign_finder: what finds the park sign: ``colour`` (a blue square, by colour and corners) or ``detector``
-            (the road-object detector's ``park`` box, see the ``detector`` section). Either way the sign's
-            foot comes from the face's lower edge measured in colour, to the pixel.
-        sightings: park-sign sightings averaged before the slot is located.
-        sign_face_bottom_m: height of the park sign face's lower edge above the ground.
-        sign_face_size_m: side of the square sign face.
-        parallel_from_sign: slot centre relative to the sign's foot, (along the road, to the left), m.
-        perpendicular_from_sign: the same for the perpendicular slot.
-        parallel_approach_m: the manoeuvre into the parallel bay starts this far before its centre.
-        perpendicular_approach_m: the same for the perpendicular slot.
-        road_direction_ticks: lane observations averaged for the road's direction at the slot.
-        plan_cap_s: wall-time cap of one planner solve.
-        replan_error_m: re-plan when the tracking error grows beyond this.
-        replan_heading_deg: ... or the heading error beyond this.
-        max_replans: give up (and stop) after this many re-plans.
-        settle_s: time allowed after the plan's end for the final alignment.
-        position_tolerance_m: the alignment is done within this distance (by odometry)...
-        heading_tolerance_deg: ... and this heading error.
-    """
-
-    slot: str = "parallel"
-    search_speed_m_s: float = 0.15
-    sign_finder: str = "colour"
-    sightings: int = 6
-    sign_face_bottom_m: float = 0.12
-    sign_face_size_m: float = 0.10
-    parallel_from_sign: tuple[float, float] = (1.15, -0.66)
-    perpendicular_from_sign: tuple[float, float] = (0.95, -1.08)
-    parallel_approach_m: float = 1.2
-    perpendicular_approach_m: float = 1.0
-    road_direction_ticks: int = 10
-    plan_cap_s: float = 1.5
-    replan_error_m: float = 0.06
-    replan_heading_deg: float = 8.0
-    max_replans: int = 3
-    settle_s: float = 2.5
-    position_tolerance_m: float = 0.01
-    heading_tolerance_deg: float = 1.0
-
-
-def _box_bottom_heights() -> dict[str, float]:
-    return {"go": 0.12, "right": 0.12, "park": 0.12, "red": 0.18, "green": 0.18, "crosswalk": 0.0}
-
-
-@dataclass(frozen=True)
-class DetectorConfig:
-    """The road-object detector (onnxruntime).
-
-    Attributes:
-        model: ONNX file (ours or a YOLOv5 / YOLOv8 / YOLO11 export); None uses models/road_detector.onnx.
-        names: class-names file (a data.yaml, or one name per line) for a model without ``names`` metadata.
-        confidence: lowest score a detection may have. The vendor uses 0.75; 0.3 was chosen on the validation
-            frames (seed 1) for the shipped model: precision 1.0 at recall 0.988 there (models/road_detector.md).
-        iou: NMS overlap above which the weaker box of a class is dropped.
-        threads: onnxruntime intra-op threads.
-        box_bottom_m: height above the ground of each class's box bottom edge, for ground distances: the sign
-            faces' lower edge, the traffic-light housing's lower edge, the crosswalk's near edge.
-    """
-
-    model: str | None = None
-    names: str | None = None
-    confidence: float = 0.3
-    iou: float = 0.45
-    threads: int = 2
-    box_bottom_m: dict[str, float] = field(default_factory=_box_bottom_heights)
 
 
 @dataclass(frozen=True)
@@ -157,7 +44,6 @@ class SimConfig:
     """The built-in simulator.
 
     Attributes:
-        world: world description file; None for the built-in default world.
         dt_s: lockstep tick period (the camera's frame period).
         substeps: kinematic integration steps per tick.
         texture_m_per_px: ground texture resolution.
@@ -167,7 +53,6 @@ class SimConfig:
         brightness: lighting level multiplier.
     """
 
-    world: str | None = None
     dt_s: float = 1.0 / 30.0
     substeps: int = 2
     texture_m_per_px: float = 0.002
@@ -191,31 +76,100 @@ class RunnerConfig:
 
 
 @dataclass(frozen=True)
-class Config:
-    """The whole configuration; ``Config()`` is the documented defaults."""
+class CourseConfig:
+    """The course the car drives on.
 
-    lane: LaneDetectionConfig = field(default_factory=LaneDetectionConfig)
-    lane_keeping: LaneKeepingConfig = field(default_factory=LaneKeepingConfig)
-    parking: ParkingConfig = field(default_factory=ParkingConfig)
-    detector: DetectorConfig = field(default_factory=DetectorConfig)
-    safety: SafetyConfig = field(default_factory=SafetyConfig)
-    sim: SimConfig = field(default_factory=SimConfig)
-    runner: RunnerConfig = field(default_factory=RunnerConfig)
-    camera: CameraModel = field(default_factory=CameraModel)
+    Attributes:
+        map: course map file (road, props, slots and what stands around them; see
+            ``roverbt/common/courses/default.yaml``); None for the built-in course. The simulator builds its
+            world from it; the controller reads only the prior it needs (where a slot lies from its sign).
+    """
+
+    map: str | None = None
+
+
+FRAME_SECTIONS: dict[str, type] = {"camera": CameraModel, "course": CourseConfig, "safety": SafetyConfig,
+                                   "sim": SimConfig, "runner": RunnerConfig}
+
+
+def section_types() -> dict[str, type]:
+    """Every section: the frame's, then those of the registered workers and modes.
+
+    Raises:
+        ConfigError: two plug-ins declare the same section with different types.
+    """
+    from roverbt.modes import mode_sections
+    from roverbt.workers import worker_sections
+
+    out = dict(FRAME_SECTIONS)
+    for owner, sections in (*worker_sections(), *mode_sections()):
+        for name, cls in sections.items():
+            if out.setdefault(name, cls) is not cls:
+                raise ConfigError(f"{owner} declares config section {name!r}, which is already another's")
+    return out
+
+
+class Config:
+    """The whole configuration; ``Config()`` is the documented defaults. Sections read as attributes
+    (``config.camera``, ``config.lane_keeping``); a Config never changes: overrides return a new one."""
+
+    __slots__ = ("_sections",)
+
+    def __init__(self, sections: Mapping[str, Any] | None = None) -> None:
+        values = {name: cls() for name, cls in section_types().items()}
+        for name, value in (sections or {}).items():
+            if name not in values:
+                raise ConfigError(f"unknown config section {name!r}; known: {', '.join(values)}")
+            values[name] = value
+        object.__setattr__(self, "_sections", MappingProxyType(values))
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self._sections[name]
+        except KeyError:
+            raise AttributeError(f"the configuration has no section {name!r}") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("a Config does not change; use replace() or with_overrides()")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Config) and dict(self._sections) == dict(other._sections)
+
+    def __repr__(self) -> str:
+        return f"Config({dict(self._sections)!r})"
+
+    @property
+    def sections(self) -> Mapping[str, Any]:
+        return self._sections
+
+    def section(self, name: str) -> Any:
+        """The section ``name``.
+
+        Raises:
+            ConfigError: no such section.
+        """
+        try:
+            return self._sections[name]
+        except KeyError:
+            raise ConfigError(f"unknown config section {name!r}; known: {', '.join(self._sections)}") from None
+
+    def replace(self, **sections: Any) -> Config:
+        """A copy with whole sections replaced: ``config.replace(lane_keeping=LaneKeepingConfig(...))``."""
+        return Config({**self._sections, **sections})
 
     def with_overrides(self, overrides: dict[str, Any], where: str = "overrides") -> Config:
         """Returns a copy with ``{section: {field: value}}`` applied.
 
         Raises:
-            ConfigError: unknown section or field, or a value of the wrong kind.
+            ConfigError: unknown section or field, or a value of the wrong kind or out of range.
         """
         if not isinstance(overrides, dict):
             raise ConfigError(f"{where}: expected a mapping of sections")
         sections = {}
         for name, values in overrides.items():
-            if name not in {f.name for f in dataclasses.fields(self)}:
-                raise ConfigError(f"{where}: unknown section {name!r}")
-            current = getattr(self, name)
+            if name not in self._sections:
+                raise ConfigError(f"{where}: unknown section {name!r}; known: {', '.join(self._sections)}")
+            current = self._sections[name]
             if not isinstance(values, dict):
                 raise ConfigError(f"{where}: section {name!r} must be a mapping")
             known = {f.name: f for f in dataclasses.fields(current)}
@@ -224,11 +178,14 @@ class Config:
                 if key not in known:
                     raise ConfigError(f"{where}: {name} has no setting {key!r}")
                 changes[key] = _coerce(value, getattr(current, key), f"{where}: {name}.{key}")
-            sections[name] = dataclasses.replace(current, **changes)
-        return dataclasses.replace(self, **sections)
+            try:
+                sections[name] = dataclasses.replace(current, **changes)
+            except ValueError as exc:
+                raise ConfigError(f"{where}: {exc}") from None
+        return self.replace(**sections)
 
     def to_dict(self) -> dict[str, Any]:
-        return {f.name: _plain(dataclasses.asdict(getattr(self, f.name))) for f in dataclasses.fields(self)}
+        return {name: _plain(dataclasses.asdict(value)) for name, value in self._sections.items()}
 
 
 def _plain(value: Any) -> Any:

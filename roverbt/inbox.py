@@ -18,10 +18,11 @@ class Inbox:
     """Collects the newest stamped value per key until the next commit.
 
     Args:
-        allowed: the keys that may be posted (default: all keys in :mod:`roverbt.common.keys`).
+        allowed: the keys that may be posted (default: every key declared so far, see :mod:`roverbt.common.keys`).
     """
 
-    def __init__(self, allowed: tuple[keys.Key, ...] = keys.ALL_KEYS) -> None:
+    def __init__(self, allowed: tuple[keys.Key, ...] | None = None) -> None:
+        allowed = keys.registered() if allowed is None else allowed
         self._lock = threading.Lock()
         self._pending: dict[str, Stamped[Any]] = {}
         self._clients: dict[str, py_trees.blackboard.Client] = {}

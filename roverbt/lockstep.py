@@ -7,14 +7,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from roverbt.common import keys
 from roverbt.common.clock import SimClock
-from roverbt.common.course import load_course
+from roverbt.common.course import CourseMap, load_course
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.hardware.sim.backend import SimCar
 from roverbt.hardware.sim.renderer import RenderOptions
-from roverbt.modes import Mode
+from roverbt.modes import ModeSpec
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog
 
@@ -38,36 +37,38 @@ class LockstepRunner:
         config: configuration.
         chassis: chassis type.
         seed: seeds start-pose jitter and camera noise; the same seed gives the same run.
+        start: the car's start pose in the world (default: the course's start, jittered by the seed).
+        world: the course (default: the configured course map).
+        options: the mode's extra run options by dest.
     """
 
-    def __init__(self, mode: Mode, config: Config, chassis: str = "mecanum", seed: int = 0,
-                 start: tuple[float, float, float] | None = None, world=None, **build_options: Any) -> None:
+    def __init__(self, mode: ModeSpec, config: Config, chassis: str = "mecanum", seed: int = 0,
+                 start: tuple[float, float, float] | None = None, world: CourseMap | None = None,
+                 options: dict[str, Any] | None = None) -> None:
         self.config = config
         self.mode = mode
         self.seed = seed
         sim = config.sim
-        options = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
-        self.car = SimCar(world or load_course(sim.world), chassis, config.camera, seed, options,
+        render = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
+        self.car = SimCar(world or load_course(config.course.map), chassis, config.camera, seed, render,
                           texture_m_per_px=sim.texture_m_per_px, start=start, odometry_drift=sim.odometry_drift)
         self.clock = SimClock()
         self.watchdog = ChassisWatchdog(self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)
-        self.robot = Robot(self.watchdog, kind=chassis)
-        self.session = TreeSession(mode, self.robot, config, self.clock, **build_options)
+        self.robot = Robot.from_devices(self.watchdog, chassis, self.car.devices())
+        self.session = TreeSession(mode, self.robot, config, self.clock, options, lockstep=True, backend="sim")
         self.ticks = 0
         self._still_since: float | None = None
         self.finished = False  # set by an on_tick observer to end the run early
-        self.poses: list[tuple[float, float, float]] = []
 
     def step(self) -> None:
-        """One tick: render, perceive, commit + tick, watchdog check, step the world by dt."""
+        """One tick: render, perceive, sense, commit + tick, watchdog check, step the world by dt."""
         stamp = self.clock.now()
         frame = self.car.render()
         self.session.perceive(frame, stamp)
-        self.session.inbox.post(keys.ODOMETRY, self.car.odometry, stamp)
+        self.session.sense(stamp)
         self.session.tick()
         self.watchdog.check()
         self.car.step(self.config.sim.dt_s, self.config.sim.substeps)
-        self.poses.append(self.car.vehicle.pose)
         self.clock.advance(self.config.sim.dt_s)
         self.ticks += 1
         if self.car.vehicle.speed < 1e-3 and not self.watchdog.moving:

@@ -1,17 +1,31 @@
-"""The mode registry: each mode is a tree builder plus the perception workers it needs."""
+"""Modes as plug-ins: what a mode declares (:class:`ModeSpec`), what its tree is built from (:class:`BuildContext`)
+and the registry that finds modes through the entry-point group ``roverbt.modes``.
+
+The frame never imports a mode: it reads the registry. A mode is one module (or package) exporting a
+ModeSpec, and one entry-point line::
+
+    [project.entry-points."roverbt.modes"]
+    my-mode = "my_package.my_mode:MODE"
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+import functools
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 
-from roverbt.common import keys
 from roverbt.common.clock import Clock
-from roverbt.config import Config, ConfigError
+from roverbt.common.workers import WorkerSpec
 from roverbt.hardware.robot import Robot
+from roverbt.plugins import PluginError, entry_point_targets, load_target
+
+if TYPE_CHECKING:
+    from roverbt.config import Config
+
+GROUP = "roverbt.modes"
 
 
 class UnknownModeError(KeyError):
@@ -19,83 +33,180 @@ class UnknownModeError(KeyError):
         return str(self.args[0])
 
 
-@dataclass(frozen=True)
-class WorkerSpec:
-    """A perception worker a mode needs: the blackboard key it fills and how to make it from the config."""
-
-    key: keys.Key
-    make: Callable[[Config], Any]
+class ModeOptionError(ValueError):
+    """A mode's run option that cannot be used (a mode's own code raises it; the command line reports it)."""
 
 
 @dataclass(frozen=True)
-class Mode:
+class RunOption:
+    """An extra option of ``roverbt run MODE``.
+
+    Attributes:
+        flag: the option, e.g. ``--slot``.
+        help: one line for ``--help``.
+        choices: the allowed values (None: any text).
+        type: parses the value (None: text).
+        metavar: the value's name in ``--help``.
+        config_field: when set, the value overrides this field of the mode's config section.
+        trials_only: the option means something only with ``--trials``.
+    """
+
+    flag: str
+    help: str
+    choices: tuple[str, ...] | None = None
+    type: Callable[[str], Any] | None = None
+    metavar: str | None = None
+    config_field: str | None = None
+    trials_only: bool = False
+
+    @property
+    def dest(self) -> str:
+        return self.flag.lstrip("-").replace("-", "_")
+
+
+class SessionServices:
+    """Long-lived helpers a tree shares for one session (a planning thread, a model), closed with the session."""
+
+    def __init__(self) -> None:
+        self._services: dict[str, Any] = {}
+
+    def get(self, name: str, make: Callable[[], Any]) -> Any:
+        """The session's service ``name``, made on first use."""
+        if name not in self._services:
+            self._services[name] = make()
+        return self._services[name]
+
+    def close(self) -> None:
+        """Closes every service that has a ``close()``, newest first."""
+        services, self._services = list(self._services.values()), {}
+        for service in reversed(services):
+            close = getattr(service, "close", None)
+            if close is not None:
+                close()
+
+
+@dataclass
+class BuildContext:
+    """What a mode's ``build`` gets.
+
+    Attributes:
+        robot: the devices the tree commands (see :class:`roverbt.hardware.robot.Robot`).
+        config: the whole configuration.
+        clock: the run's clock (behaviours read time only from it).
+        options: the mode's extra ``run`` options by ``dest`` (absent ones are None).
+        services: the session's shared services.
+        lockstep: the run is in simulated lockstep time: behaviours waiting on a thread (a plan) may block the
+            tick for a bounded time so that results do not depend on the host's speed.
+    """
+
+    robot: Robot
+    config: Config
+    clock: Clock
+    options: Mapping[str, Any] = field(default_factory=dict)
+    services: SessionServices = field(default_factory=SessionServices)
+    lockstep: bool = False
+
+
+@dataclass(frozen=True)
+class TrialRequest:
+    """What ``roverbt run MODE --trials N`` asks a mode's trial runner for."""
+
+    config: Config
+    chassis: str
+    trials: int
+    seed: int
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class TrialReport:
+    """A trial runner's answer: the figures (printed by ``--json``) and their text form."""
+
+    summary: dict[str, Any]
+    text: str
+
+
+@dataclass(frozen=True)
+class ModeSpec:
+    """A mode.
+
+    Attributes:
+        name: the mode's name on the command line (``lane-keeping``).
+        description: one line for ``roverbt modes``.
+        build: makes the tree from a :class:`BuildContext`.
+        config: the mode's config section (a dataclass with documented defaults), shown by ``roverbt config``
+            as :attr:`section`; None for a mode without settings.
+        workers: the perception workers it needs, by registry name (or a WorkerSpec of its own).
+        devices: the devices it needs (``chassis``, ``odometry``, ``buzzer``, ``servos``, ``battery``, ``imu``,
+            ``camera``); a backend lacking one is refused before the tree starts.
+        options: extra ``roverbt run`` options.
+        trials: ``"module:function"`` of its trial runner (TrialRequest -> TrialReport), loaded only when asked
+            for, so the tree never imports the simulator tools; None when the mode has none.
+    """
+
     name: str
     description: str
-    build: Callable[[Robot, Config, Clock], py_trees.behaviour.Behaviour]
-    workers: tuple[WorkerSpec, ...]
+    build: Callable[[BuildContext], py_trees.behaviour.Behaviour]
+    config: type | None = None
+    workers: tuple[str | WorkerSpec, ...] = ()
+    devices: tuple[str, ...] = ("chassis", "camera")
+    options: tuple[RunOption, ...] = ()
+    trials: str | None = None
+
+    @property
+    def section(self) -> str:
+        """The config section's name: the mode's name with ``_`` for ``-``."""
+        return self.name.replace("-", "_")
+
+    def run_trials(self, request: TrialRequest) -> TrialReport:
+        """Runs the mode's trials.
+
+        Raises:
+            PluginError: the mode has no trial runner, or it does not load.
+        """
+        if self.trials is None:
+            raise PluginError(f"mode {self.name!r} has no trials; run it with --laps, --ticks or --duration")
+        return load_target(self.trials, f"the trial runner of mode {self.name!r}")(request)
 
 
-def _lane_worker(config: Config) -> Any:
-    from roverbt.perception.lane import LaneDetector
-    from roverbt.perception.lane_estimate import LaneEstimator
+@functools.cache
+def available_modes() -> dict[str, ModeSpec]:
+    """Every registered mode by name.
 
-    lc = config.lane
-    return LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera)
-
-
-DETECTED_SIGN_PAD_PX = 6  # search the face's edge this far around the detector's box
-
-
-def _park_sign_worker(config: Config) -> Any:
-    from roverbt.perception.park_sign import ParkSignFinder
-
-    kind = config.parking.sign_finder
-    if kind not in ("colour", "detector"):
-        raise ConfigError(f"parking.sign_finder must be 'colour' or 'detector', not {kind!r}")
-    finder = ParkSignFinder(config.camera, config.parking.sign_face_bottom_m, config.lane.lab_config)
-    if kind == "colour":
-        return finder
-    detector = road_object_worker(config)
-
-    def face_edge(frame: Any, d: Any) -> tuple[float, float] | None:
-        sighting = finder.measure(frame, d.box, pad=DETECTED_SIGN_PAD_PX)
-        return None if sighting is None else (sighting.x_m, sighting.y_m)
-
-    # A box's bottom is good to a pixel or two (several cm at 2 m); parking needs the face's exact lower edge.
-    detector.ground_refiners["park"] = face_edge
-    return detector
+    Raises:
+        PluginError: an entry point that does not load or is not a ModeSpec of its name.
+    """
+    out: dict[str, ModeSpec] = {}
+    for name, target in sorted(entry_point_targets(GROUP).items()):
+        spec = load_target(target, f"mode {name!r}")
+        if not isinstance(spec, ModeSpec) or spec.name != name:
+            raise PluginError(f"mode {name!r} ({target}) is not a ModeSpec named {name!r}")
+        out[name] = spec
+    return out
 
 
-def road_object_worker(config: Config) -> Any:
-    """The road-object detector as the config describes it; its results post the objects and derived facts."""
-    from roverbt.perception.object_detector import ObjectDetector
-
-    dc = config.detector
-    return ObjectDetector(dc.model, dc.names, dc.confidence, dc.iou, dc.threads, config.camera, dc.box_bottom_m)
-
-
-def _registry() -> dict[str, Mode]:
-    from roverbt.trees import lane_keeping, parking
-
-    lane = WorkerSpec(keys.LANE, _lane_worker)
-    sign = WorkerSpec(keys.PARK_SIGN, _park_sign_worker)
-    return {
-        "lane-keeping": Mode("lane-keeping", lane_keeping.DESCRIPTION, lane_keeping.build, (lane,)),
-        "parking": Mode("parking", parking.DESCRIPTION, parking.build, (lane, sign)),
-    }
-
-
-MODES: dict[str, Mode] = _registry()
-
-
-def get_mode(name: str) -> Mode:
+def get_mode(name: str) -> ModeSpec:
     """Looks up a mode by name.
 
     Raises:
         UnknownModeError: with a message listing the known modes.
     """
+    modes = available_modes()
     try:
-        return MODES[name]
+        return modes[name]
     except KeyError:
-        raise UnknownModeError(f"unknown mode {name!r}; known modes: {', '.join(sorted(MODES))} "
+        raise UnknownModeError(f"unknown mode {name!r}; known modes: {', '.join(sorted(modes))} "
                                f"(see `roverbt modes`)") from None
+
+
+def mode_sections() -> list[tuple[str, Mapping[str, type]]]:
+    """(owner, sections) of every registered mode that has settings, for the configuration."""
+    return [(f"mode {m.name!r}", {m.section: m.config}) for m in available_modes().values() if m.config is not None]
+
+
+def reload_plugins() -> None:
+    """Forgets the modes and workers found so far (after installing a plug-in in a running process)."""
+    from roverbt.workers import available_workers
+
+    available_modes.cache_clear()
+    available_workers.cache_clear()

@@ -1,4 +1,5 @@
-"""Real-time runs: a camera thread, one thread per perception worker (newest frame only), a fixed-rate tick loop.
+"""Real-time runs: a camera thread, one thread per perception worker (newest frame only, at the worker's rate),
+sensors read before each tick, a fixed-rate tick loop.
 
 Whatever ends the run (the duration, Ctrl-C / SIGTERM, a dead worker, an exception in the tick loop),
 the chassis is stopped before :meth:`RealtimeRunner.run` returns or raises. A watchdog thread also
@@ -14,7 +15,6 @@ from typing import Any
 
 import numpy as np
 
-from roverbt.common import keys
 from roverbt.hardware.protocols import Camera
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog, WatchdogThread
@@ -56,17 +56,15 @@ class RealtimeRunner:
         watchdog: the chassis watchdog wrapping the real chassis.
         tick_hz: tick rate.
         now: the clock the session's behaviours use (wall time).
-        odometry: the robot's odometry pose, read and posted before every tick (None: no odometry).
     """
 
     def __init__(self, session: TreeSession, camera: Camera, watchdog: ChassisWatchdog, tick_hz: float,
-                 now: Callable[[], float], odometry: Callable[[], tuple[float, float, float]] | None = None) -> None:
+                 now: Callable[[], float]) -> None:
         self.session = session
         self.camera = camera
         self.watchdog = watchdog
         self.period = 1.0 / tick_hz
         self.now = now
-        self.odometry = odometry
         self.stop_event = threading.Event()
         self.errors: list[str] = []
         self.ticks = 0
@@ -102,20 +100,26 @@ class RealtimeRunner:
                 slot.put(frame, stamp)
 
     def _worker_loop(self, index: int) -> None:
-        key, worker = self.session.workers[index]
+        scheduled = self.session.workers[index]
         slot = self._slots[index]
+        next_run = time.monotonic()
         while not self.stop_event.is_set():
+            if scheduled.period is not None:
+                # A worker with a rate sleeps until it is due, then takes the newest frame.
+                delay = next_run - time.monotonic()
+                if delay > 0 and self.stop_event.wait(delay):
+                    break
+                next_run = max(next_run + scheduled.period, time.monotonic() - scheduled.period)
             item = slot.take(timeout=0.05)
             if item is None:
                 continue
             frame, stamp = item
-            self.session.post(key, worker.process(frame, stamp), stamp)
+            self.session.run_worker(scheduled, frame, stamp)
             self.worker_results += 1
 
     def start_threads(self) -> None:
         specs = [("camera", self._camera_loop)]
-        specs += [(f"worker {key.path}", lambda i=i: self._worker_loop(i)) for i, (key, _) in
-                  enumerate(self.session.workers)]
+        specs += [(f"worker {w.name}", lambda i=i: self._worker_loop(i)) for i, w in enumerate(self.session.workers)]
         for name, body in specs:
             t = threading.Thread(target=self._guard(name, body), name=name, daemon=True)
             t.start()
@@ -136,8 +140,7 @@ class RealtimeRunner:
             while not self.stop_event.is_set():
                 if duration_s is not None and time.monotonic() - started >= duration_s:
                     break
-                if self.odometry is not None:
-                    self.session.inbox.post(keys.ODOMETRY, self.odometry(), self.now())
+                self.session.sense(self.now())
                 self.session.tick()
                 self.ticks += 1
                 if on_tick is not None:

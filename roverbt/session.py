@@ -1,35 +1,105 @@
-"""A mode's tree wired to its perception workers, inbox and robot: what both runners tick."""
+"""A mode's tree wired to its perception workers, sensors, inbox and robot: what both runners tick."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
+import cv2
 import numpy as np
 import py_trees
 
 from roverbt.common import keys
 from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
+from roverbt.common.workers import Worker, WorkerSpec
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.inbox import Inbox
-from roverbt.modes import Mode
-from roverbt.worker_results import worker_entries
+from roverbt.modes import BuildContext, ModeSpec
+from roverbt.workers import get_worker
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A reading the robot offers, posted under ``key`` before every tick (nothing when it reads None)."""
+
+    key: keys.Key
+    read: Callable[[], Any]
+
+
+def robot_sensors(robot: Robot) -> list[Sensor]:
+    """The sensors of the devices ``robot`` has: odometry, battery, IMU."""
+    out = []
+    if robot.odometry is not None:
+        out.append(Sensor(keys.ODOMETRY, robot.odometry.pose))
+    if robot.battery is not None:
+        out.append(Sensor(keys.BATTERY, robot.battery.voltage))
+    if robot.imu is not None:
+        out.append(Sensor(keys.IMU, robot.imu.reading))
+    return out
+
+
+class ScheduledWorker:
+    """A worker and when it is next due: every frame without a rate, else once per period of its rate."""
+
+    def __init__(self, name: str, worker: Worker) -> None:
+        self.name = name
+        self.worker = worker
+        rate = getattr(worker, "rate_hz", None)
+        self.period = None if rate is None else 1.0 / float(rate)
+        self.next_due: float | None = None
+        self.runs = 0
+
+    def due(self, stamp: float) -> bool:
+        # A small tolerance: 30 Hz ticks accumulate float error, and a 10 Hz worker must land on every third.
+        return self.period is None or self.next_due is None or stamp >= self.next_due - 1e-6
+
+    def ran(self, stamp: float) -> None:
+        self.runs += 1
+        if self.period is not None:
+            nxt = stamp + self.period if self.next_due is None else self.next_due + self.period
+            self.next_due = nxt if nxt > stamp else stamp + self.period  # fell behind: no burst to catch up
+
+    def input(self, frame: np.ndarray) -> np.ndarray:
+        size = getattr(self.worker, "input_size", None)
+        if size is None or (frame.shape[1], frame.shape[0]) == tuple(size):
+            return frame
+        return cv2.resize(frame, tuple(size), interpolation=cv2.INTER_AREA)
 
 
 class TreeSession:
-    """Builds ``mode``'s tree on ``robot`` and the workers it needs; the inbox commits before each tick."""
+    """Builds ``mode``'s tree on ``robot`` with the workers it needs; the inbox commits before each tick.
 
-    def __init__(self, mode: Mode, robot: Robot, config: Config, clock: Clock, **build_options: Any) -> None:
+    Args:
+        mode: the mode.
+        robot: the devices.
+        config: the configuration.
+        clock: the run's clock.
+        options: the mode's extra run options by dest.
+        lockstep: the run is in simulated lockstep time (see :class:`roverbt.modes.BuildContext`).
+        backend: the backend's name, for the message when the robot lacks a device the mode needs.
+
+    Raises:
+        MissingDeviceError: the robot lacks a device the mode needs (before anything is built).
+    """
+
+    def __init__(self, mode: ModeSpec, robot: Robot, config: Config, clock: Clock,
+                 options: Mapping[str, Any] | None = None, lockstep: bool = False, backend: str = "sim") -> None:
+        robot.require(mode.devices, f"mode {mode.name!r}", backend)
         self.mode = mode
         self.robot = robot
         self.config = config
         self.clock = clock
         # A new run starts from an empty blackboard: nothing from an earlier run in this process leaks in.
         py_trees.blackboard.Blackboard.storage.clear()
+        specs = [w if isinstance(w, WorkerSpec) else get_worker(w) for w in mode.workers]
+        self.workers = [ScheduledWorker(spec.name, spec.make(config)) for spec in specs]
+        self.sensors = robot_sensors(robot)
         self.inbox = Inbox()
-        self.workers: list[tuple[keys.Key, Any]] = [(spec.key, spec.make(config)) for spec in mode.workers]
-        self.root = mode.build(robot, config, clock, **build_options)
+        self.context = BuildContext(robot, config, clock, dict(options or {}), lockstep=lockstep)
+        self.root = mode.build(self.context)
         self.tree = py_trees.trees.BehaviourTree(self.root)
         self.tree.add_pre_tick_handler(self.inbox.commit)
         self.tree.setup(timeout=5.0)
@@ -37,14 +107,30 @@ class TreeSession:
         self._command_writer.register_key(key=keys.COMMAND.path, access=py_trees.common.Access.WRITE)
 
     def perceive(self, frame: np.ndarray, stamp: float) -> None:
-        """Runs every worker on ``frame`` in-line and posts the results (lockstep)."""
-        for key, worker in self.workers:
-            self.post(key, worker.process(frame, stamp), stamp)
+        """Runs every worker due at ``stamp`` on ``frame`` in-line and posts its entries (lockstep)."""
+        for scheduled in self.workers:
+            if scheduled.due(stamp):
+                self.run_worker(scheduled, frame, stamp)
 
-    def post(self, key: keys.Key, result: Any, stamp: float) -> None:
-        """Posts a worker's result: under its key, or as several entries (see :mod:`roverbt.worker_results`)."""
-        for k, value in worker_entries(key, result).items():
-            self.inbox.post(k, value, stamp)
+    def run_worker(self, scheduled: ScheduledWorker, frame: np.ndarray, stamp: float) -> None:
+        """Runs one worker on ``frame`` (resized to its input) and posts its entries (any thread)."""
+        self.post(scheduled, scheduled.worker.process(scheduled.input(frame), stamp), stamp)
+        scheduled.ran(stamp)
+
+    def post(self, scheduled: ScheduledWorker, entries: Mapping[keys.Key, Any], stamp: float) -> None:
+        """Stages a worker's entries; a key it did not declare is an error in the worker."""
+        declared = scheduled.worker.keys
+        for key, value in entries.items():
+            if key not in declared:
+                raise KeyError(f"worker {scheduled.name!r} posted {key}, which it does not declare")
+            self.inbox.post(key, value, stamp)
+
+    def sense(self, stamp: float) -> None:
+        """Posts every sensor's reading (odometry, battery, IMU) stamped ``stamp``."""
+        for sensor in self.sensors:
+            value = sensor.read()
+            if value is not None:
+                self.inbox.post(sensor.key, value, stamp)
 
     def tick(self) -> None:
         self.tree.tick()
@@ -66,12 +152,16 @@ class TreeSession:
         return None if tip is None else tip.name
 
     def shutdown(self) -> None:
-        """Stops the tree (running behaviours terminate and cancel motion), then the chassis, whatever they did."""
+        """Stops the tree (running behaviours terminate and cancel motion), closes the session's services,
+        then stops the chassis, whatever they did."""
         try:
             self.root.stop(py_trees.common.Status.INVALID)
             self.tree.shutdown()
+            self.context.services.close()
         finally:
             self.robot.stop(None)
+            if self.robot.buzzer is not None:
+                self.robot.buzzer.off()
 
 
 def blackboard_snapshot() -> dict[str, Any]:

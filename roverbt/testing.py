@@ -30,7 +30,7 @@ from roverbt.config import Config
 from roverbt.hardware.none import RecordingChassis
 from roverbt.hardware.robot import Robot
 from roverbt.inbox import Inbox
-from roverbt.modes import Mode, get_mode
+from roverbt.modes import BuildContext, ModeSpec, get_mode
 from roverbt.perception.lane import DEFAULT_ROIS, LaneResult
 from roverbt.perception.lane_estimate import LaneEstimate
 
@@ -61,15 +61,21 @@ def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands
 class TreeHarness:
     """A mode's tree, a fake robot that records commands, and a clock that moves only on ``tick``.
 
+    The robot has every device (the chassis records commands; no odometry, buzzer or servos are attached
+    unless given), so any mode builds; tests post the sensor readings they need with :meth:`set`.
+
     Args:
-        mode: mode name (or a :class:`roverbt.modes.Mode`).
+        mode: mode name (or a :class:`roverbt.modes.ModeSpec`).
         config: configuration (default: the documented defaults).
         chassis: chassis type the tree is built for.
-        **options: settings overriding the mode's config sections, as ``section={field: value}``,
+        run_options: the mode's extra run options by dest (``{"baseline": "vendor"}``).
+        lockstep: build the tree for lockstep time (behaviours may wait on their threads, bounded).
+        **options: settings overriding config sections, as ``section={field: value}``,
             e.g. ``lane_keeping={"speed_m_s": 0.2}``.
     """
 
-    def __init__(self, mode: str | Mode, config: Config | None = None, chassis: str = "mecanum",
+    def __init__(self, mode: str | ModeSpec, config: Config | None = None, chassis: str = "mecanum",
+                 run_options: dict[str, Any] | None = None, lockstep: bool = True,
                  **options: dict[str, Any]) -> None:
         py_trees.blackboard.Blackboard.clear()
         self.mode = get_mode(mode) if isinstance(mode, str) else mode
@@ -79,7 +85,8 @@ class TreeHarness:
         self.chassis = RecordingChassis(self.clock.now)
         self.robot = Robot(self.chassis, kind=chassis)
         self.inbox = Inbox()
-        self.root = self.mode.build(self.robot, self.config, self.clock)
+        self.context = BuildContext(self.robot, self.config, self.clock, dict(run_options or {}), lockstep=lockstep)
+        self.root = self.mode.build(self.context)
         self.tree = py_trees.trees.BehaviourTree(self.root)
         self.tree.add_pre_tick_handler(self.inbox.commit)
         self.tree.setup(timeout=5.0)
@@ -133,9 +140,10 @@ class TreeHarness:
         return {b.name: b.status for b in self.root.iterate()}
 
     def shutdown(self) -> None:
-        """Stops the tree: every running behaviour terminates and cancels its motion."""
+        """Stops the tree (every running behaviour terminates and cancels its motion) and closes its services."""
         self.root.stop(py_trees.common.Status.INVALID)
         self.tree.shutdown()
+        self.context.services.close()
 
 
 @pytest.fixture(autouse=True)

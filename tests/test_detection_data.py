@@ -14,12 +14,12 @@ import yaml
 from roverbt.common.camera_model import CameraModel
 from roverbt.common.course import CourseMap
 from roverbt.common.road_classes import ROAD_CLASSES
-from roverbt.hardware.sim.detection_frames import DetectionFrames, split_labels
 from roverbt.hardware.sim.prop_boxes import prop_boxes
 from roverbt.hardware.sim.renderer import Renderer
 from roverbt.perception.letterbox import letterbox
 from roverbt.perception.yolo_dataset import iter_split, read_names, write_data_yaml, write_split
 from roverbt.perception.yolo_decode import iou_matrix
+from roverbt.tools.detection_frames import DetectionFrames, split_labels
 
 
 def _pose_before(world: CourseMap, prop: dict, distance: float, lateral: float = -0.18) -> tuple[float, float, float]:

@@ -9,8 +9,8 @@ from roverbt.common import keys
 from roverbt.perception.detection_metrics import Box, DetectionTally, average_precision, match_frame
 from roverbt.perception.object_detector import Detection
 from roverbt.perception.road_facts import RoadObjects
+from roverbt.perception.workers import road_object_entries
 from roverbt.perception.yolo_decode import Candidates, nms
-from roverbt.worker_results import road_object_entries
 
 SIGN = Box("go", (100, 100, 140, 140))
 

@@ -12,10 +12,10 @@ import pytest
 from roverbt.cli import main
 from roverbt.common.course import CourseMap
 from roverbt.common.road_classes import ROAD_CLASSES
-from roverbt.hardware.sim.detection_frames import split_labels
 from roverbt.hardware.sim.prop_boxes import prop_boxes
 from roverbt.hardware.sim.renderer import Renderer
-from roverbt.perception.object_detector import DEFAULT_MODEL
+from roverbt.models import model_path
+from roverbt.tools.detection_frames import split_labels
 from tests.onnx_graphs import constant_model, ultralytics_names, yolov5_rows
 
 
@@ -106,7 +106,7 @@ def test_shipped_model_scores_well_on_a_short_evaluation(capsys) -> None:
     code, out, _ = _run(capsys, "eval-detector", "--frames", "150", "--seed", "2024", "--json")
     assert code == 0
     r = json.loads(out)
-    assert r["model"] == str(DEFAULT_MODEL)
+    assert r["model"] == str(model_path("road_detector.onnx"))
     assert r["map50"] >= 0.9 and r["false_positive_rate_empty"] <= 0.05
     assert r["matched_iou_mean"] >= 0.85 and r["bottom_edge_error_px_median"] <= 2.0
 

@@ -14,9 +14,9 @@ pytest.importorskip("torch")
 pytest.importorskip("onnx")
 
 from roverbt.common.road_classes import ROAD_CLASSES  # noqa: E402
-from roverbt.hardware.sim.detection_frames import DetectionFrames  # noqa: E402
 from roverbt.perception.object_detector import ObjectDetector  # noqa: E402
 from roverbt.perception.yolo_dataset import write_data_yaml, write_split  # noqa: E402
+from roverbt.tools.detection_frames import DetectionFrames  # noqa: E402
 
 SCRIPT = Path(__file__).resolve().parent.parent / "models" / "train_road_detector.py"
 

@@ -50,10 +50,18 @@ def test_inbox_is_thread_safe():
     assert _read(keys.LANE.path).stamp == 31999.0
 
 
-def test_keys_are_namespaced_and_unique():
-    paths = [k.path for k in keys.ALL_KEYS]
+def test_keys_are_declared_once_with_one_meaning():
+    from roverbt.actions.parking import keys as parking_keys
+
+    paths = [k.path for k in keys.registered()]
     assert len(paths) == len(set(paths))
-    assert {keys.namespace(p) for p in paths} == {"/perception", "/robot", "/parking", "/safety"}
+    assert {keys.namespace(p) for p in paths} >= {"/perception", "/robot", "/parking"}
+    assert parking_keys.PARKING_SLOT in keys.registered()
+    assert keys.Key(keys.LANE.path, keys.LANE.type, keys.LANE.doc) == keys.LANE  # the same declaration again is fine
+    with pytest.raises(ValueError, match="already declared"):
+        keys.Key(keys.LANE.path, "int", "something else")
+    with pytest.raises(ValueError, match="absolute path"):
+        keys.Key("perception/lane", "int", "no leading slash")
 
 
 def test_stamped_freshness():

@@ -10,7 +10,7 @@ import pytest
 from roverbt.common.camera_model import CameraModel
 from roverbt.common.road_classes import ROAD_CLASSES
 from roverbt.perception.object_detector import Detection, ModelError, ObjectDetector
-from roverbt.worker_results import road_object_entries
+from roverbt.perception.workers import road_object_entries
 from tests.onnx_graphs import constant_model, ultralytics_names, yolov5_rows, yolov8_columns
 
 FRAME = np.full((480, 640, 3), 90, np.uint8)  # a 640 x 480 frame sits in a 640 x 640 input with 80 px above
@@ -130,9 +130,10 @@ def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -
     raw = yolov5_rows([(330.0, 200.0, 30.0, 30.0, 0.9, ROAD_CLASSES.index("park"), 0.9),
                        (500.0, 180.0, 20.0, 40.0, 0.9, ROAD_CLASSES.index("red"), 0.9)])
     model = constant_model(tmp_path / "m.onnx", raw, names=ultralytics_names())
-    config = Config().with_overrides({"parking": {"sign_finder": "detector"}, "detector": {"model": str(model)}})
+    config = Config().with_overrides({"park_sign": {"finder": "detector"}, "detector": {"model": str(model)}})
     clock = SimClock()
-    session = TreeSession(get_mode("parking"), Robot(RecordingChassis(clock.now)), config, clock)
+    session = TreeSession(get_mode("parking"), Robot(RecordingChassis(clock.now), odometry=_StillOdometry()), config,
+                          clock)
     frame = FRAME.copy()
     frame[106:136, 316:346] = (20, 90, 200)  # the sign's blue face, a pixel off the detector's box
     session.perceive(frame, 1.25)
@@ -140,7 +141,7 @@ def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -
     storage = py_trees.blackboard.Blackboard.storage
     sign = storage[keys.PARK_SIGN.path]
     # The foot comes from the face's lower edge measured in colour (row 136), not from the box (row 135).
-    foot = CameraModel().pixels_to_plane(np.array([[331.0, 136.0]]), config.parking.sign_face_bottom_m)[0]
+    foot = CameraModel().pixels_to_plane(np.array([[331.0, 136.0]]), config.park_sign.face_bottom_m)[0]
     assert sign.stamp == 1.25 and (sign.value.x_m, sign.value.y_m) == pytest.approx(tuple(foot), abs=1e-6)
     assert storage[keys.TRAFFIC_LIGHT.path].value == "red"
     assert [d.name for d in storage[keys.OBJECTS.path].value] == ["park", "red"]
@@ -148,6 +149,10 @@ def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -
     session.inbox.commit()
     assert storage[keys.PARK_SIGN.path].value is None and storage[keys.PARK_SIGN.path].stamp == 1.5
     session.shutdown()
-    bad = Config().with_overrides({"parking": {"sign_finder": "sonar"}})
-    with pytest.raises(ConfigError, match="sign_finder must be 'colour' or 'detector'"):
-        TreeSession(get_mode("parking"), Robot(RecordingChassis(clock.now)), bad, clock)
+    with pytest.raises(ConfigError, match="park_sign.finder must be 'colour' or 'detector'"):
+        Config().with_overrides({"park_sign": {"finder": "sonar"}})
+
+
+class _StillOdometry:
+    def pose(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)

@@ -29,7 +29,7 @@ def planner(kind: str, slot: str = "parallel", n_obstacles: int = 3) -> ParkingP
 def test_plan_reaches_the_slot_without_contact(kind, slot):
     scene = default_scene(slot)
     pl = planner(kind, slot)
-    result = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
+    result = pl.plan(scene.start, scene.goal, list(scene.obstacles),
                      via=scene.via_for(kind, scene.start, pl.n), fallback_via=scene.fallback_via_for(kind))
     traj = result.trajectory
     end = relative(scene.goal, traj.centre_pose(traj.states[-1]))
@@ -48,7 +48,7 @@ def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
     start = (scene.start[0] + rng.uniform(-0.2, 0.2), scene.start[1] + rng.uniform(-0.1, 0.1),
              scene.start[2] + math.radians(rng.uniform(-8, 8)))
     pl = planner(kind, slot)
-    traj = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind, start, pl.n),
+    traj = pl.plan(start, scene.goal, list(scene.obstacles), via=scene.via_for(kind, start, pl.n),
                    fallback_via=scene.fallback_via_for(kind)).trajectory
     car = Vehicle(kind, *start)  # with actuation lag and acceleration limits
     dt, t = 1 / 30, 0.0
@@ -65,7 +65,7 @@ def test_tracked_in_the_simulator_the_car_ends_in_the_slot(kind, slot):
 def test_ackermann_parallel_plan_reverses_in():
     scene = default_scene("parallel")
     pl = planner("ackermann", "parallel")
-    traj = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False,
+    traj = pl.plan(scene.start, scene.goal, list(scene.obstacles),
                    via=scene.via_for("ackermann", scene.start, pl.n)).trajectory
     assert traj.reverses
     steer = traj.states[:, 4]
@@ -75,9 +75,9 @@ def test_ackermann_parallel_plan_reverses_in():
 def test_warm_replan_starts_from_the_previous_solution():
     scene = default_scene("perpendicular")
     pl = planner("mecanum", "perpendicular")
-    cold = pl.plan(scene.start, scene.goal, list(scene.obstacles), warm=False, via=list(scene.via))
+    cold = pl.plan(scene.start, scene.goal, list(scene.obstacles), via=list(scene.via))
     nudged = (scene.start[0] + 0.02, scene.start[1] - 0.01, scene.start[2])
-    warm = pl.plan(nudged, scene.goal, list(scene.obstacles), warm=True, via=list(scene.via))
+    warm = pl.plan(nudged, scene.goal, list(scene.obstacles), warm_from=cold, via=list(scene.via))
     assert warm.warm and warm.iterations < cold.iterations
 
 
@@ -105,7 +105,7 @@ def test_unreachable_slot_fails_within_the_cap():
 
     t0 = time.perf_counter()
     with pytest.raises(PlanningError) as info:
-        pl.plan((-1.0, 0.0, 0.0), (0.0, 0.0, 0.0), boxed, warm=False)
+        pl.plan((-1.0, 0.0, 0.0), (0.0, 0.0, 0.0), boxed)
     assert info.value.reason in ("infeasible", "timed_out")
     assert time.perf_counter() - t0 < 3 * pl.cap_s + 1.5, "never an unbounded solve"
 

@@ -8,7 +8,7 @@ import pytest
 
 from roverbt.cli import main
 from roverbt.config import Config
-from roverbt.parking_trials import run_trials
+from roverbt.trees.parking.trials import run_trials
 
 pytestmark = pytest.mark.scenario
 
@@ -51,7 +51,8 @@ def test_cli_parking_json_and_plot(capsys, tmp_path):
     (["run", "parking", "--slot", "diagonal"], "invalid choice"),
     (["run", "parking", "--plot", "/no/such/dir/p.png"], "does not exist"),
     (["run", "parking", "--plot", "p.jpg"], "give a .png"),
-    (["run", "parking", "--laps", "2"], "use --trials"),
+    (["run", "parking", "--trials", "2", "--realtime"], "--trials runs in the lockstep simulator"),
+    (["run", "lane-keeping", "--trials", "2"], "has no trials"),
 ])
 def test_parking_usage_errors(capsys, argv, message):
     with pytest.raises(SystemExit) as info:

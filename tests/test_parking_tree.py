@@ -7,27 +7,29 @@ import math
 import py_trees
 import pytest
 
-from roverbt.actions.parking import ExecuteParking, LocateParkSign
+from roverbt.actions.parking import keys as parking_keys
+from roverbt.actions.parking.manoeuvre import create_planned_manoeuvre_subtree
+from roverbt.actions.parking.slot import LocateParkSign
 from roverbt.common import keys
 from roverbt.common.geometry import compose, relative
 from roverbt.common.stamped import Stamped
-from roverbt.config import Config
 from roverbt.hardware.sim.kinematics import Vehicle
-from roverbt.modes import Mode
+from roverbt.modes import ModeSpec
 from roverbt.perception.park_sign import SignSighting
 from roverbt.planning.parking_scenes import default_scene
+from roverbt.planning.plan_service import PlanService
 from roverbt.testing import TreeHarness
-from roverbt.trees.parking import shared_planner
+from roverbt.trees.parking.tree import shared_planner
 
 STOP = (0.0, 0.0, 0.0)
 
 
-def _executor_mode(slot: str = "perpendicular") -> Mode:
-    def build(robot, config, clock):
-        pc = config.parking
-        return ExecuteParking(robot, clock, pc, shared_planner(robot.kind, slot, 1.0), default_scene(slot),
-                              wait=True)
-    return Mode("execute-parking", "test", build, ())
+def _executor_mode(slot: str = "perpendicular") -> ModeSpec:
+    def build(ctx):
+        service = ctx.services.get("plans", lambda: PlanService(shared_planner(ctx.robot.kind, slot, 1.0)))
+        return create_planned_manoeuvre_subtree(ctx.robot, ctx.clock, ctx.config.parking, service,
+                                                default_scene(slot), wait_s=10.0)
+    return ModeSpec("execute-parking", "test", build)
 
 
 def _read(key: keys.Key):
@@ -37,7 +39,7 @@ def _read(key: keys.Key):
 
 
 def test_locates_the_sign_from_several_sightings():
-    mode = Mode("locate", "test", lambda robot, config, clock: LocateParkSign(config.parking), ())
+    mode = ModeSpec("locate", "test", lambda ctx: LocateParkSign(ctx.config.parking))
     h = TreeHarness(mode)
     odom = [0.0]
 
@@ -51,7 +53,7 @@ def test_locates_the_sign_from_several_sightings():
     assert status == py_trees.common.Status.RUNNING
     status = h.tick(n=1, before=post)
     assert status == py_trees.common.Status.SUCCESS
-    foot = _read(keys.PARKING_SIGN).value
+    foot = _read(parking_keys.PARKING_SIGN).value
     assert foot == pytest.approx((1.0, 0.4), abs=1e-9)
 
 
@@ -61,12 +63,12 @@ def test_unplannable_request_fails_with_the_car_stopped():
     scene = default_scene("perpendicular")
     inside = scene.obstacles[0]
     slot_in_odom = relative((inside.cx, inside.cy, 0.0), (0.0, 0.0, 0.0))
-    h.set(keys.PARKING_SLOT, slot_in_odom)
+    h.set(parking_keys.PARKING_SLOT, slot_in_odom)
     h.set(keys.ODOMETRY, (0.0, 0.0, 0.0))
     h.tick(n=2)
     assert h.status == py_trees.common.Status.FAILURE
     assert h.last_command == STOP and all(c == STOP for c in h.commands)
-    assert _read(keys.PARKING_RESULT).value.startswith("failed: bad_request")
+    assert _read(parking_keys.PARKING_RESULT).value.startswith("failed: bad_request")
 
 
 @pytest.mark.parametrize("chassis", ["mecanum", "ackermann"])
@@ -76,7 +78,7 @@ def test_plans_and_parks_on_odometry(chassis):
     slot = (2.0, -1.0, 0.3)  # the slot somewhere in the odom frame
     start = compose(slot, scene.start)
     car = Vehicle(chassis, *start)
-    h.set(keys.PARKING_SLOT, slot)
+    h.set(parking_keys.PARKING_SLOT, slot)
     dt = 1 / 30
 
     def move(h: TreeHarness) -> None:
@@ -89,7 +91,7 @@ def test_plans_and_parks_on_odometry(chassis):
         if h.status != py_trees.common.Status.RUNNING:
             break
     assert h.status == py_trees.common.Status.SUCCESS
-    assert _read(keys.PARKING_RESULT).value == "parked"
+    assert _read(parking_keys.PARKING_RESULT).value == "parked"
     assert h.last_command == STOP
     err = relative(compose(slot, scene.goal), car.pose)
     assert math.hypot(err[0], err[1]) < 0.02 and abs(math.degrees(err[2])) < 2.0
@@ -99,7 +101,7 @@ def test_interrupting_the_manoeuvre_stops_the_car():
     h = TreeHarness(_executor_mode())
     scene = default_scene("perpendicular")
     car = Vehicle("mecanum", *scene.start)
-    h.set(keys.PARKING_SLOT, (0.0, 0.0, 0.0))
+    h.set(parking_keys.PARKING_SLOT, (0.0, 0.0, 0.0))
     dt = 1 / 30
 
     def move(h: TreeHarness) -> None:
@@ -115,7 +117,7 @@ def test_interrupting_the_manoeuvre_stops_the_car():
 
 def test_parking_tree_holds_stopped_once_finished():
     h = TreeHarness("parking")
-    h.set(keys.PARKING_RESULT, Stamped("parked", 0.0))
+    h.set(parking_keys.PARKING_RESULT, Stamped("parked", 0.0))
     h.tick(n=3)
     assert h.tip == "Hold stopped" and h.last_command == STOP
 
@@ -130,14 +132,18 @@ def test_parking_tree_searches_along_the_lane():
     assert "Locate park sign" in [b.name for b in h.root.iterate() if b.status == py_trees.common.Status.RUNNING]
 
 
-def test_config_defaults_match_the_world():
-    """The sign-to-slot offsets in the config are the default world's geometry."""
-    from roverbt.common.course import load_course
+def test_the_slot_prior_and_its_obstacles_come_from_the_course_map(tmp_path):
+    """One course map: moving a slot in it moves where the controller looks for it and what the planner avoids."""
+    from roverbt.common.course import default_course_path, load_course
 
-    world = load_course()
-    sign = next(p for p in world.props_of("sign") if p["kind"] == "park")
-    pc = Config().parking
-    for kind, offset in (("parallel", pc.parallel_from_sign), ("perpendicular", pc.perpendicular_from_sign)):
-        slot = world.parking[kind]
-        assert slot["s"] - sign["s"] == pytest.approx(offset[0])
-        assert slot["lateral"] - sign["lateral"] == pytest.approx(offset[1])
+    course = load_course()
+    prior = course.slot_prior("parallel")
+    assert prior.from_sign == pytest.approx((1.15, -0.66)) and prior.lane_offset == pytest.approx(0.36)
+    text = default_course_path().read_text().replace("parallel: {s: 5.75, lateral: -0.54, length: 0.90",
+                                                     "parallel: {s: 5.95, lateral: -0.54, length: 1.10")
+    moved = tmp_path / "course.yaml"
+    moved.write_text(text)
+    other = load_course(moved)
+    assert other.slot_prior("parallel").from_sign == pytest.approx((1.35, -0.66))
+    ahead = max(o.cx for o in default_scene("parallel", other).obstacles)
+    assert ahead == pytest.approx(max(o.cx for o in default_scene("parallel", course).obstacles) + 0.10)

@@ -14,10 +14,11 @@ import pytest
 from roverbt.cli import _terminate
 from roverbt.common import keys
 from roverbt.common.clock import SimClock, WallClock
+from roverbt.common.workers import WorkerSpec
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.hardware.sim.backend import SimChassis
-from roverbt.modes import Mode, WorkerSpec, get_mode
+from roverbt.modes import ModeSpec, get_mode
 from roverbt.realtime import LatestFrame, RealtimeRunner, WorkerDiedError
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog
@@ -61,6 +62,10 @@ class _Drive(py_trees.behaviour.Behaviour):
 
 
 class _Worker:
+    keys = (keys.LANE,)
+    rate_hz = None
+    input_size = None
+
     def __init__(self, fail_after: int | None = None) -> None:
         self.n = 0
         self.fail_after = fail_after
@@ -69,7 +74,7 @@ class _Worker:
         self.n += 1
         if self.fail_after is not None and self.n > self.fail_after:
             raise ValueError("perception bug")
-        return None
+        return {}
 
 
 def _realtime(behaviour_args=None, worker_fail_after=None, camera=None):
@@ -78,8 +83,8 @@ def _realtime(behaviour_args=None, worker_fail_after=None, camera=None):
     watchdog = ChassisWatchdog(chassis, clock.now, 0.2)
     robot = Robot(watchdog)
     worker = _Worker(worker_fail_after)
-    mode = Mode("test", "test", lambda r, c, k: _Drive(r, **(behaviour_args or {})),
-                (WorkerSpec(keys.LANE, lambda c: worker),))
+    mode = ModeSpec("test", "test", lambda ctx: _Drive(ctx.robot, **(behaviour_args or {})),
+                    workers=(WorkerSpec("test-worker", "test", lambda c: worker),))
     session = TreeSession(mode, robot, Config(), clock)
     return RealtimeRunner(session, camera or _Camera(), watchdog, 50.0, clock.now), chassis
 

@@ -36,9 +36,14 @@ props:
 parking:
   # On the top straight, after the park sign (s 4.60). Slot centres are given like props: `s`
   # along the yellow line, `lateral` from it. A run parks in one slot; its obstacles (parked cars
-  # and a kerb or end wall, see roverbt.planning.parking_scenes) are there for that run.
+  # beside it, `gap` beyond its ends, and a kerb or end wall; see roverbt.planning.parking_scenes)
+  # are there for that run. The controller knows only where a slot lies from the park sign and
+  # what stands around it; it finds the sign itself.
   parallel: {s: 5.75, lateral: -0.54, length: 0.90, width: 0.32}        # in the inner lane, along the kerb
   perpendicular: {s: 5.55, lateral: -0.96, length: 0.42, width: 0.34}   # inside the loop, off the inner lane
+  parked_car: {length: 0.32, width: 0.26}
+  gap: 0.02                 # between a slot's end line and the parked car beyond it
+  wall: 0.05                # kerb / end wall thickness
   trial_start_s: 3.75   # where `roverbt run parking` trials start (randomised around it), sign in view
 traffic_light:
   # Timed cycle used unless scripted: seconds red, then seconds green. A script replaces the cycle:

@@ -7,12 +7,14 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from roverbt.common.camera_model import CameraModel
 from roverbt.common.course import CourseMap, light_at, light_script
 from roverbt.common.geometry import Rect, footprint, overlap
+from roverbt.hardware.backends import BackendError, BackendRequest, BackendSpec, OpenBackend
 from roverbt.hardware.sim.devices import (
     CAMERA_TILT_SERVO,
     SimBattery,
@@ -233,3 +235,28 @@ class SimStepper(threading.Thread):
             now = time.monotonic()
             self.car.step(now - last)
             last = now
+
+
+def open_sim(request: BackendRequest) -> OpenBackend:
+    """The simulated car in wall-clock time: its camera renders at 30 fps, a thread steps the world."""
+    from roverbt.common.course import load_course
+
+    config = request.config
+    if request.camera is not None:
+        raise BackendError("the simulator renders its own camera: drop --camera, or use --backend none")
+    sim = config.sim
+    car = SimCar(load_course(config.course.map), request.chassis, config.camera, request.seed,
+                 RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness),
+                 texture_m_per_px=sim.texture_m_per_px, odometry_drift=sim.odometry_drift)
+    stepper = SimStepper(car, threading.Event())
+
+    def summary() -> dict[str, Any]:
+        m = car.metrics
+        return {"laps": m.laps, "departures": m.departures, "cross_track_rms_m": round(m.cross_track_rms, 4),
+                "cross_track_max_m": round(m.cross_track_max, 4), "distance_m": round(m.distance_m, 3)}
+
+    return OpenBackend(car.devices(), SimCamera(car, request.now), (stepper,), stepper.stop_event.set, summary)
+
+
+BACKEND = BackendSpec("sim", "the built-in simulator (default): a rendered camera, kinematics, device records",
+                      open_sim)

@@ -9,6 +9,7 @@ import numpy as np
 
 from roverbt.common.chassis_geometry import geometry
 from roverbt.common.geometry import Rect, compose, footprint
+from roverbt.modes import ModeOptionError
 from roverbt.planning.parking_scenes import default_scene
 
 PX_PER_M = 300
@@ -16,7 +17,7 @@ _COLORS = {"obstacle": (60, 60, 200), "slot": (40, 160, 40), "planned": (200, 12
            "vendor": (0, 140, 255), "goal": (40, 160, 40)}  # BGR
 
 
-class PlotError(ValueError):
+class PlotError(ModeOptionError):
     """The picture cannot be written."""
 
 
@@ -33,7 +34,7 @@ def check_writable(path: str) -> Path:
 def save_plot(path: str, world, slot: str, chassis: str, ours, theirs=None) -> None:
     """Draws every trial's executed path (ours black, the vendor's orange) and our planned paths (blue)."""
     geom = geometry(chassis)
-    scene = default_scene(slot)
+    scene = default_scene(slot, world)
     frame = world.slot_frame(slot)
     pts = [np.array([compose(frame, (o.cx, o.cy, 0.0))[:2] for o in scene.obstacles])]
     pts += [r.executed_path for r in (ours + (theirs or [])) if len(r.executed_path)]

@@ -9,10 +9,10 @@ import numpy as np
 
 from roverbt.common.course import CourseMap
 from roverbt.common.road_classes import ROAD_CLASSES
-from roverbt.hardware.sim.detection_frames import DetectionFrames
 from roverbt.perception.detection_metrics import Box, DetectionTally
 from roverbt.perception.object_detector import ObjectDetector
 from roverbt.perception.yolo_decode import iou_matrix
+from roverbt.tools.detection_frames import DetectionFrames
 
 EVAL_SEED = 1000  # `roverbt dataset` uses seeds S, S+1, S+2 from 0: evaluation frames are never training frames
 AP_CONFIDENCE = 0.01  # AP needs the whole precision-recall curve, so scoring keeps low-scored boxes
