@@ -14,17 +14,20 @@ class RecordingChassis:
 
     Args:
         now: clock callable for the time stamps.
-        echo: a stream to print commands to, or None.
+        echo: a stream to print each change of command to, or None.
     """
 
     def __init__(self, now: Callable[[], float], echo: TextIO | None = None) -> None:
         self._now = now
         self.log: list[tuple[float, float, float, float]] = []
         self.echo = echo
+        self._echoed = (0.0, 0.0, 0.0)
 
     def drive(self, vx: float, vy: float, wz: float) -> None:
         self.log.append((self._now(), float(vx), float(vy), float(wz)))
-        if self.echo is not None:
+        command = (float(vx), float(vy), float(wz))
+        if self.echo is not None and command != self._echoed:  # a change is printed, not every repeat
+            self._echoed = command
             print(f"t={self._now():.3f} drive vx={vx:+.3f} vy={vy:+.3f} wz={wz:+.3f}", file=self.echo)
 
     def stop(self) -> None:

@@ -29,6 +29,7 @@ from roverbt.common.stamped import Stamped
 from roverbt.config import Config
 from roverbt.hardware.none import RecordingChassis
 from roverbt.hardware.robot import Robot
+from roverbt.hardware.sim.devices import SimBuzzer, SimServos
 from roverbt.inbox import Inbox
 from roverbt.modes import BuildContext, ModeSpec, get_mode
 from roverbt.perception.lane import DEFAULT_ROIS, LaneResult
@@ -61,8 +62,9 @@ def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands
 class TreeHarness:
     """A mode's tree, a fake robot that records commands, and a clock that moves only on ``tick``.
 
-    The robot has every device (the chassis records commands; no odometry, buzzer or servos are attached
-    unless given), so any mode builds; tests post the sensor readings they need with :meth:`set`.
+    The robot records what it is told: chassis commands, beeps (``h.buzzer.beeps``) and servo moves
+    (``h.servos.moves``), on the harness's clock. Sensor readings (odometry, ...) are posted by the test
+    with :meth:`set`.
 
     Args:
         mode: mode name (or a :class:`roverbt.modes.ModeSpec`).
@@ -83,7 +85,9 @@ class TreeHarness:
             config or Config())
         self.clock = SimClock()
         self.chassis = RecordingChassis(self.clock.now)
-        self.robot = Robot(self.chassis, kind=chassis)
+        self.buzzer = SimBuzzer(self.clock.now)
+        self.servos = SimServos(self.clock.now)
+        self.robot = Robot(self.chassis, kind=chassis, buzzer=self.buzzer, servos=self.servos)
         self.inbox = Inbox()
         self.context = BuildContext(self.robot, self.config, self.clock, dict(run_options or {}), lockstep=lockstep)
         self.root = self.mode.build(self.context)

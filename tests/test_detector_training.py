@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("torch")
+pytest.importorskip("torch", reason="the training smoke run needs the train extra (pip install -e \".[train]\")")
 pytest.importorskip("onnx")
 
 from roverbt.common.road_classes import ROAD_CLASSES  # noqa: E402
