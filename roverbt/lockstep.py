@@ -124,4 +124,7 @@ class LockstepRunner:
             "distance_m": round(m.distance_m, 3),
             "watchdog_trips": self.watchdog.trips,
             "stalled": self.stalled,
+            "beeps": [{"t": round(b.t, 3), "frequency_hz": b.frequency_hz, "duration_s": round(b.duration_s, 3)}
+                      for b in self.car.buzzer.beeps_until(self.clock.now())],
+            "servo_moves": len(self.car.servos.moves),
         }

@@ -155,3 +155,11 @@ def test_the_command_line_refuses_a_backend_without_the_devices_a_mode_needs(tmp
     assert "mode 'parking' needs odometry, which the none backend does not have" in err[0]
     assert main(["run", "lane-keeping", "--backend", "none", "--duration", "1"]) == 2
     assert "give --camera" in capsys.readouterr().err
+
+
+def test_a_run_reports_the_beeps_of_the_simulated_buzzer(creep_installed) -> None:
+    # In the middle of the mat no line is in view: the car beeps at once and stays put.
+    runner = LockstepRunner(get_mode("creep"), Config(), "mecanum", seed=0, start=(2.0, 1.5, 0.0))
+    summary = runner.run(StopAfter(ticks=30))
+    assert summary["beeps"] == [{"t": 0.0, "frequency_hz": 1000.0, "duration_s": 0.1}]
+    assert summary["distance_m"] == pytest.approx(0.0, abs=1e-6)
