@@ -6,6 +6,7 @@ The camera uses OpenCV's convention (x right, y down, z along the optical axis).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -48,6 +49,11 @@ class CameraModel:
 
     def image_to_ground(self) -> np.ndarray:
         """Homography mapping pixels (u, v, 1) to ground points (x, y, 1) in the car frame."""
+        return self._image_to_ground.copy()
+
+    @functools.cached_property
+    def _image_to_ground(self) -> np.ndarray:
+        # Computed once per camera: every lane frame projects through it (a frozen dataclass's fields never change).
         return np.linalg.inv(self.ground_to_image())
 
     def horizon_row(self) -> float:
@@ -64,7 +70,7 @@ class CameraModel:
             (N, 2) car-frame ground points; rows at or above the horizon come back as NaN.
         """
         uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-        h = np.column_stack([uv, np.ones(len(uv))]) @ self.image_to_ground().T
+        h = np.column_stack([uv, np.ones(len(uv))]) @ self._image_to_ground.T
         out = np.full((len(uv), 2), np.nan)
         ok = uv[:, 1] > self.horizon_row() + 1.0
         out[ok] = h[ok, :2] / h[ok, 2:3]

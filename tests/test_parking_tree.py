@@ -17,7 +17,7 @@ from roverbt.hardware.sim.kinematics import Vehicle
 from roverbt.modes import ModeSpec
 from roverbt.perception.park_sign import SignSighting
 from roverbt.planning.parking_scenes import default_scene
-from roverbt.planning.plan_service import PlanService
+from roverbt.planning.plan_service import PlanRequest, PlanService
 from roverbt.testing import TreeHarness
 from roverbt.trees.parking.tree import shared_planner
 
@@ -147,3 +147,27 @@ def test_the_slot_prior_and_its_obstacles_come_from_the_course_map(tmp_path):
     assert other.slot_prior("parallel").from_sign == pytest.approx((1.35, -0.66))
     ahead = max(o.cx for o in default_scene("parallel", other).obstacles)
     assert ahead == pytest.approx(max(o.cx for o in default_scene("parallel", course).obstacles) + 0.10)
+
+
+def test_a_plan_in_flight_is_cancelled_when_the_manoeuvre_is_interrupted():
+    """Real time: the tick never waits for the planner; interrupting drops the request, and the next plan is
+    solved from scratch (nothing of a dropped solve carries over)."""
+    slot = "perpendicular"
+    service = PlanService(shared_planner("mecanum", slot, 1.0))
+    scene = default_scene(slot)
+
+    def build(ctx):
+        return create_planned_manoeuvre_subtree(ctx.robot, ctx.clock, ctx.config.parking, service, scene, None)
+
+    h = TreeHarness(ModeSpec("plan-in-real-time", "test", build), lockstep=False)
+    h.set(parking_keys.PARKING_SLOT, (0.0, 0.0, 0.0))
+    h.set(keys.ODOMETRY, scene.start)
+    h.tick()
+    assert h.tip == "Plan the manoeuvre" and h.last_command == STOP  # held still while the plan is computed
+    generation = service.generation
+    h.shutdown()
+    assert service.generation == generation + 1 and h.last_command == STOP
+    ticket = service.request(PlanRequest(
+        scene.start, scene.goal, scene.obstacles, None, tuple(scene.via)))
+    assert ticket.wait(10.0) and not ticket.cancelled and not ticket.result().warm
+    service.close()
