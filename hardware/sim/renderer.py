@@ -219,7 +219,9 @@ def _paste(frame: np.ndarray, sprite: np.ndarray, dst: np.ndarray) -> None:
     if x1 <= x0 or y1 <= y0:
         return
     sh, sw = sprite.shape[:2]
-    src = np.array([[0, 0], [sw, 0], [sw, sh], [0, sh]], np.float32)
+    # Pixel k of the sprite and of the frame is centred on coordinate k: the sprite's outer edges are at -0.5
+    # and size - 0.5, and those go onto the corners.
+    src = np.array([[-0.5, -0.5], [sw - 0.5, -0.5], [sw - 0.5, sh - 0.5], [-0.5, sh - 0.5]], np.float32)
     m = cv2.getPerspectiveTransform(src, (dst - [x0, y0]).astype(np.float32))
     patch = cv2.warpPerspective(
         sprite, m, (x1 - x0, y1 - y0), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0)

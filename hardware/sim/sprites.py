@@ -29,7 +29,8 @@ def sign_sprite(kind: str) -> np.ndarray:
     img = _blank()
     c = _SIZE // 2
     if kind == "park":
-        cv2.rectangle(img, (4, 4), (_SIZE - 5, _SIZE - 5), (*_BLUE, 255), -1)
+        # The blue plate is the whole face: the world's sign size and height are the plate's.
+        cv2.rectangle(img, (0, 0), (_SIZE - 1, _SIZE - 1), (*_BLUE, 255), -1)
         cv2.putText(img, "P", (28, 106), cv2.FONT_HERSHEY_SIMPLEX, 3.4, (*_WHITE, 255), 12, cv2.LINE_AA)
         return img
     cv2.circle(img, (c, c), _DISC_RADIUS, (*_BLUE, 255), -1, cv2.LINE_AA)
