@@ -20,6 +20,7 @@ from roverbt.perception.lab_config import lab_thresholds, load_lab_config
 
 MIN_AREA_PX = 60.0
 CORNER_EPS = 0.04  # polygon simplification tolerance, as a share of the outline's length
+EDGE_TOLERANCE_PX = 1.0  # a column's bottom this close to the fitted lower edge is on that edge
 
 
 @dataclass(frozen=True)
@@ -100,7 +101,13 @@ class ParkSignFinder:
 
     def measure(self, frame: np.ndarray, box: tuple[float, float, float, float], pad: int = 2) -> SignSighting | None:
         """The sign's foot from its face's lower edge, found in colour inside ``box`` (x1, y1, x2, y2) padded by
-        ``pad`` pixels; None when the box holds no blue face."""
+        ``pad`` pixels; None when the box holds no blue face or the face's lower edge runs out of the padded box.
+
+        The lower edge is a line through the bottom boundary of the face's middle columns; its two ends (the
+        face's lower corners) are placed on the plane of the edge and the foot is their midpoint. The face is
+        seen at an angle, so its lower edge is tilted in the image and its corners are not below the box's
+        centre; pixel coordinates are those of the camera model (pixel ``k`` spans ``k - 0.5 .. k + 0.5``).
+        """
         x1, y1 = max(0, int(box[0]) - pad), max(0, int(box[1]) - pad)
         x2, y2 = min(frame.shape[1], int(np.ceil(box[2])) + pad), min(frame.shape[0], int(np.ceil(box[3])) + pad)
         if x2 - x1 < 3 or y2 - y1 < 3:
@@ -109,12 +116,29 @@ class ParkSignFinder:
         cols = np.flatnonzero(roi.any(axis=0))
         if len(cols) < 3:
             return None
-        mid = cols[len(cols) // 3: max(len(cols) // 3 + 1, 2 * len(cols) // 3)]
-        # Lower edge: the last blue row in each middle column, at the pixel's bottom boundary.
-        bottoms = [np.flatnonzero(roi[:, c])[-1] + 1.0 for c in mid if roi[:, c].any()]
-        v = y1 + float(np.median(bottoms))
-        u = x1 + (cols[0] + cols[-1] + 1) / 2.0
-        foot = self.camera.pixels_to_plane(np.array([[u, v]]), self.face_bottom_m)[0]
-        if not np.isfinite(foot).all():
+        # Bottom boundary of each blue column (frame coordinates): the last blue row's lower edge.
+        us = (x1 + cols).astype(float)
+        bottoms = np.array([y1 + np.flatnonzero(roi[:, c])[-1] + 0.5 for c in cols])
+        n = len(cols)
+        mid = slice(n // 3, max(n // 3 + 2, 2 * n // 3))
+        slope, offset = np.polyfit(us[mid], bottoms[mid], 1)
+        # The lower edge: the run of columns, through the middle, whose bottom lies on the line (off it, the
+        # lowest blue pixel is on a side edge, which rises steeply).
+        on = np.abs(bottoms - (slope * us + offset)) <= EDGE_TOLERANCE_PX
+        left = right = n // 2
+        if not on[left]:
             return None
-        return SignSighting(float(foot[0]), float(foot[1]), (x1 + int(cols[0]), y1, x1 + int(cols[-1]) + 1, int(v)))
+        while left > 0 and on[left - 1] and cols[left - 1] == cols[left] - 1:
+            left -= 1
+        while right < n - 1 and on[right + 1] and cols[right + 1] == cols[right] + 1:
+            right += 1
+        if cols[left] == 0 or cols[right] == roi.shape[1] - 1 or roi[-1].any():
+            return None  # the face runs out of the box (or the frame): its lower corners are not seen
+        ends_u = np.array([us[left] - 0.5, us[right] + 0.5])
+        ends = np.column_stack([ends_u, slope * ends_u + offset])
+        feet = self.camera.pixels_to_plane(ends, self.face_bottom_m)
+        if not np.isfinite(feet).all():
+            return None
+        foot = feet.mean(axis=0)
+        box = (x1 + int(cols[0]), y1, x1 + int(cols[-1]) + 1, int(round(float(ends[:, 1].max()))))
+        return SignSighting(float(foot[0]), float(foot[1]), box)

@@ -140,8 +140,10 @@ def test_parking_mode_can_take_the_park_sign_from_the_detector(tmp_path: Path) -
     session.inbox.commit()
     storage = py_trees.blackboard.Blackboard.storage
     sign = storage[keys.PARK_SIGN.path]
-    # The foot comes from the face's lower edge measured in colour (row 136), not from the box (row 135).
-    foot = CameraModel().pixels_to_plane(np.array([[331.0, 136.0]]), config.park_sign.face_bottom_m)[0]
+    # The foot comes from the face's lower edge measured in colour (the lower boundary of row 135, the last blue one,
+    # is at 135.5: pixel k is centred on k), not from the box; across, it is the middle of that edge (columns 316
+    # to 345 span 315.5 to 345.5).
+    foot = CameraModel().pixels_to_plane(np.array([[330.5, 135.5]]), config.park_sign.face_bottom_m)[0]
     assert sign.stamp == 1.25 and (sign.value.x_m, sign.value.y_m) == pytest.approx(tuple(foot), abs=1e-6)
     assert storage[keys.TRAFFIC_LIGHT.path].value == "red"
     assert [d.name for d in storage[keys.OBJECTS.path].value] == ["park", "red"]
