@@ -29,6 +29,16 @@ SUPERELLIPSE_POWER = 6
 # clearance.
 VERIFY_MARGIN_M = 0.02
 
+# A parking manoeuvre turns at most this far beyond the range between its start and goal headings. Without
+# the bound the solver may settle on a plan that loops (a U-turn or a spiral out of the way and back), which
+# is three times as long, drifts on odometry and for an Ackermann car ends on a heading it cannot correct.
+HEADING_DETOUR_RAD = math.pi / 2
+
+# A plan that takes longer than this many times the straight distance at the top speed (or the turn at the top
+# yaw rate) has most likely settled on a detour, even within the heading bound: the planner then also tries its
+# other guesses and keeps the shortest plan. (Plans from the nominal starts take 0.9 to 1.8 times as long.)
+DETOUR_FACTOR = 2.0
+
 
 class PlanningError(RuntimeError):
     """The planner could not give a trajectory. ``reason`` is infeasible, timed_out or bad_request."""
@@ -352,6 +362,11 @@ class ParkingPlanner:
         # goal itself has.
         body_goal = footprint(goal, self.length, self.width)
         room = np.array([_room(body_goal, [o]) for o in obstacles])
+        lbw, ubw = self._heading_bounds(s_ref[2], g_ref[2])
+        lim = self.limits
+        direct_s = max(math.hypot(goal[0] - start[0], goal[1] - start[1]) / lim.max_speed,
+                       abs(g_ref[2] - s_ref[2]) / lim.max_yaw_rate)
+        best: tuple[Trajectory, dict[str, np.ndarray], int, str] | None = None
         tries = 0
         longest = 0.0
         while attempts and time.perf_counter() - started < 3 * self.cap_s:
@@ -360,7 +375,7 @@ class ParkingPlanner:
             tries += 1
             params = [np.concatenate([o.as_params(), [c]]) for o, c in zip(obstacles, clearance, strict=True)]
             p = np.concatenate([s_ref, g_ref, *params])
-            kwargs = {"x0": x0, "p": p, "lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
+            kwargs = {"x0": x0, "p": p, "lbx": lbw, "ubx": ubw, "lbg": self._lbg, "ubg": self._ubg}
             solver = self._solver
             if lam_g is not None:
                 kwargs.update(lam_g0=lam_g, lam_x0=lam_x)
@@ -392,13 +407,30 @@ class ParkingPlanner:
             if touches:
                 last_status = "contact between nodes"
                 continue
-            solution = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(), "lam_x": np.asarray(sol["lam_x"]).ravel(),
-                        "clearance": clearance.copy()}
-            return PlanResult(traj, (time.perf_counter() - started) * 1e3, int(stats.get("iter_count", 0)),
-                              name.startswith("warm"), tries, longest * 1e3, solution)
+            if best is None or traj.duration < best[0].duration:
+                solution = {"x": w, "lam_g": np.asarray(sol["lam_g"]).ravel(),
+                            "lam_x": np.asarray(sol["lam_x"]).ravel(), "clearance": clearance.copy()}
+                best = (traj, solution, int(stats.get("iter_count", 0)), name)
+            if traj.duration <= DETOUR_FACTOR * direct_s:
+                break
+            last_status = "a detour"
+        if best is not None:
+            traj, solution, iterations, name = best
+            return PlanResult(traj, (time.perf_counter() - started) * 1e3, iterations, name.startswith("warm"), tries,
+                              longest * 1e3, solution)
         reason = "timed_out" if "Time" in last_status or "Wall" in last_status else "infeasible"
         raise PlanningError(reason, f"no parking plan found ({last_status or 'no attempt'}) after "
                                     f"{(time.perf_counter() - started) * 1e3:.0f} ms", longest * 1e3)
+
+    def _heading_bounds(self, start_yaw: float, goal_yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """The variable bounds with every node's heading kept within :data:`HEADING_DETOUR_RAD` of the range
+        between ``start_yaw`` and ``goal_yaw`` (the goal's already unwrapped towards the start)."""
+        lbw, ubw = self._lbw.copy(), self._ubw.copy()
+        nx = self.model.nx
+        yaw = slice(2, nx * (self.n + 1), nx)
+        lbw[yaw] = min(start_yaw, goal_yaw) - HEADING_DETOUR_RAD
+        ubw[yaw] = max(start_yaw, goal_yaw) + HEADING_DETOUR_RAD
+        return lbw, ubw
 
     def _unpack(self, w: np.ndarray) -> Trajectory:
         m, n = self.model, self.n

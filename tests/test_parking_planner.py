@@ -129,3 +129,16 @@ def test_room_to_the_nearest_obstacle_is_the_largest_clear_margin():
         # Clear at every margin up to the room, and either the cap or an obstacle one step further.
         assert all(not any(overlap(body, o, (j + 1) * step) for o in obstacles) for j in range(k))
         assert k == 40 or any(overlap(body, o, (k + 1) * step) for o in obstacles)
+
+
+# Manoeuvre starts where the car arrives still turned off the road (slot frame): from these the solver used to settle
+# on a U-turn (Ackermann, 15 s) or a spiral (tank, 19 and 29 s) instead of the 9 to 11 s manoeuvre.
+@pytest.mark.parametrize("kind, start", [("ackermann", (-1.1914, 0.3532, 0.2205)), ("tank", (-1.1889, 0.3612, 0.1163)),
+                                         ("tank", (-1.1893, 0.3437, 0.1615))])
+def test_a_parallel_plan_takes_no_detour(kind, start):
+    scene = default_scene("parallel")
+    pl = planner(kind, "parallel")
+    traj = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind, start, pl.n),
+                   fallback_via=scene.fallback_via_for(kind, start, pl.n)).trajectory
+    assert traj.duration < 12.0
+    assert np.degrees(np.abs(traj.states[:, 2])).max() < 60.0
