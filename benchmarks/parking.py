@@ -38,7 +38,7 @@ class Row:
         warm = warm_from is not None
         try:
             r = pl.plan(start, scene.goal, list(scene.obstacles), warm_from=warm_from,
-                        via=scene.via_for(kind, start, pl.n), fallback_via=scene.fallback_via_for(kind))
+                        via=scene.via_for(kind, start, pl.n), fallback_via=scene.fallback_via_for(kind, start, pl.n))
         except PlanningError as exc:
             self.fails += 1
             self.longest = max(self.longest, exc.longest_solve_ms)

@@ -45,11 +45,16 @@ class ParkingScene:
         if chassis == "ackermann" and self.kind == "parallel" and start is not None:
             return two_arc_parallel_path(start, self.goal, intervals)
         if chassis == "tank" and self.kind == "parallel":
-            # A tank does best from the straight-line guess; drive-past guesses lead it into long spirals.
+            # A tank does best from the straight-line guess (the fallback guess is tried after it).
             return []
         return self.fallback_via_for(chassis)
 
-    def fallback_via_for(self, chassis: str) -> list[Pose]:
+    def fallback_via_for(self, chassis: str, start: Pose | None = None, intervals: int = 24) -> list[Pose]:
+        """The guess the planner tries last. For a tank entering a parallel bay from ``start`` it is the
+        drive-past-and-reverse path of ``intervals + 1`` poses: a path the tank can drive as it is, where the
+        sideways drive-past guess leads it into long loops."""
+        if chassis == "tank" and self.kind == "parallel" and start is not None:
+            return two_arc_parallel_path(start, self.goal, intervals)
         return list(self.ackermann_via if chassis == "ackermann" else self.via)
 
     def phases_for(self, chassis: str) -> tuple[str, ...]:

@@ -75,7 +75,8 @@ class RequestPlan(py_trees.behaviour.Behaviour):
         start = where[0]
         self._ticket = self.service.request(PlanRequest(
             start, scene.goal, scene.obstacles, self._warm_from(),
-            tuple(scene.via_for(kind, start, self.service.planner.n)), tuple(scene.fallback_via_for(kind))))
+            tuple(scene.via_for(kind, start, self.service.planner.n)),
+            tuple(scene.fallback_via_for(kind, start, self.service.planner.n))))
 
     def update(self) -> Status:
         if self._ticket is None:
