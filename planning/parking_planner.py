@@ -2,10 +2,11 @@
 
 The NLP is built once per chassis type and obstacle count, with the start pose, goal pose and
 obstacle rectangles as parameters, and reused for every request; a re-plan warm-starts from the
-previous solution. Every solve is capped in wall time; when an attempt fails, the next one starts
-from another initial guess (scripted, straight, fallback), and if all fail the request fails with a
-reason. Headings are bounded to a quarter turn beyond the start and goal headings, and a plan that
-is still a detour (over twice the straight distance's time) is kept only if no other guess does better.
+plan it replaces (passed in: the planner keeps nothing between requests). Every solve is capped in
+wall time; when an attempt fails, the next one starts from another initial guess (scripted,
+straight, fallback), and if all fail the request fails with a reason. Headings are bounded to a
+quarter turn beyond the start and goal headings, and a plan that is still a detour (over twice the
+straight distance's time) is kept only if no other guess does better.
 """
 
 from __future__ import annotations

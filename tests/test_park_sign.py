@@ -7,19 +7,19 @@ import math
 import numpy as np
 import pytest
 
+from roverbt.common.course import load_course
+from roverbt.common.geometry import relative
 from roverbt.config import Config
 from roverbt.hardware.sim.renderer import Renderer
-from roverbt.hardware.sim.world import load_world
 from roverbt.perception.park_sign import ParkSignFinder
-from roverbt.planning.geometry import relative
 
 
 @pytest.fixture(scope="module")
 def scene():
     config = Config()
-    world = load_world(None)
+    world = load_course(None)
     renderer = Renderer(world, config.camera, config.sim.texture_m_per_px)
-    finder = ParkSignFinder(config.camera, config.parking.sign_face_bottom_m)
+    finder = ParkSignFinder(config.camera, config.park_sign.face_bottom_m)
     sign = next(p for p in world.props_of("sign") if p["kind"] == "park")
     return world, renderer, finder, world.track.pose_at(sign["s"], sign["lateral"])
 

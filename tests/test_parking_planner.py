@@ -138,7 +138,7 @@ def test_room_to_the_nearest_obstacle_is_the_largest_clear_margin():
 def test_a_parallel_plan_takes_no_detour(kind, start):
     scene = default_scene("parallel")
     pl = planner(kind, "parallel")
-    traj = pl.plan(start, scene.goal, list(scene.obstacles), warm=False, via=scene.via_for(kind, start, pl.n),
+    traj = pl.plan(start, scene.goal, list(scene.obstacles), via=scene.via_for(kind, start, pl.n),
                    fallback_via=scene.fallback_via_for(kind, start, pl.n)).trajectory
     assert traj.duration < 12.0
     assert np.degrees(np.abs(traj.states[:, 2])).max() < 60.0
