@@ -6,7 +6,7 @@ turns one frame's result into its blackboard entries.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -24,18 +24,23 @@ DETECTED_SIGN_PAD_PX = 6  # search the face's edge this far around the detector'
 ROAD_OBJECT_KEYS = (keys.OBJECTS, keys.TRAFFIC_LIGHT, keys.CROSSWALK_DISTANCE, keys.PARK_SIGN, keys.RIGHT_SIGN)
 
 
-class LaneWorker:
-    """The lane line on every full frame: ``/perception/lane``."""
+class OneKeyWorker:
+    """A detector that fills one key on every full frame: ``/perception/lane`` or ``/perception/park_sign``.
 
-    keys = (keys.LANE,)
+    Args:
+        key: the key it fills.
+        detect: ``(frame, stamp) -> value`` (a LaneEstimator's or a ParkSignFinder's ``process``).
+    """
+
     rate_hz = None
     input_size = None
 
-    def __init__(self, estimator: LaneEstimator) -> None:
-        self.estimator = estimator
+    def __init__(self, key: keys.Key, detect: Callable[[np.ndarray, float], Any]) -> None:
+        self.keys = (key,)
+        self.detect = detect
 
     def process(self, frame: np.ndarray, stamp: float) -> Mapping[keys.Key, Any]:
-        return {keys.LANE: self.estimator.process(frame, stamp)}
+        return {self.keys[0]: self.detect(frame, stamp)}
 
 
 def road_object_entries(objects: RoadObjects) -> dict[keys.Key, Any]:
@@ -61,35 +66,21 @@ class RoadObjectsWorker:
         return road_object_entries(self.detector.process(frame, stamp))
 
 
-class ParkSignWorker:
-    """The park sign by colour and corners on every full frame: ``/perception/park_sign``."""
-
-    keys = (keys.PARK_SIGN,)
-    rate_hz = None
-    input_size = None
-
-    def __init__(self, finder: ParkSignFinder) -> None:
-        self.finder = finder
-
-    def process(self, frame: np.ndarray, stamp: float) -> Mapping[keys.Key, Any]:
-        return {keys.PARK_SIGN: self.finder.process(frame, stamp)}
-
-
 def make_road_detector(config: Any) -> ObjectDetector:
     """The road-object detector as the ``detector`` and ``camera`` sections describe it."""
     dc = config.detector
     return ObjectDetector(dc.model, dc.names, dc.confidence, dc.iou, dc.threads, config.camera, dc.box_bottom_m)
 
 
-def _lane_worker(config: Any) -> LaneWorker:
+def _lane_worker(config: Any) -> OneKeyWorker:
     lc = config.lane
-    return LaneWorker(LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera))
+    return OneKeyWorker(keys.LANE, LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera).process)
 
 
-def _park_sign_worker(config: Any) -> ParkSignWorker | RoadObjectsWorker:
+def _park_sign_worker(config: Any) -> OneKeyWorker | RoadObjectsWorker:
     finder = ParkSignFinder(config.camera, config.park_sign.face_bottom_m, config.lane.lab_config)
     if config.park_sign.finder == "colour":
-        return ParkSignWorker(finder)
+        return OneKeyWorker(keys.PARK_SIGN, finder.process)
     detector = make_road_detector(config)
 
     def face_edge(frame: Any, d: Detection) -> tuple[float, float] | None:

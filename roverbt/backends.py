@@ -5,18 +5,16 @@ from __future__ import annotations
 import functools
 
 from roverbt.hardware.backends import BackendSpec
-from roverbt.plugins import PluginError, entry_point_targets, load_target
+from roverbt.plugins import load_group
 
 GROUP = "roverbt.backends"
 
 
 @functools.cache
 def available_backends() -> dict[str, BackendSpec]:
-    """Every registered backend by name (``sim`` first)."""
-    out: dict[str, BackendSpec] = {}
-    for name, target in sorted(entry_point_targets(GROUP).items(), key=lambda item: item[0] != "sim"):
-        spec = load_target(target, f"backend {name!r}")
-        if not isinstance(spec, BackendSpec) or spec.name != name:
-            raise PluginError(f"backend {name!r} ({target}) is not a BackendSpec named {name!r}")
-        out[name] = spec
-    return out
+    """Every registered backend by name (``sim`` first).
+
+    Raises:
+        PluginError: an entry point that does not load or is not a BackendSpec of its name.
+    """
+    return load_group(GROUP, BackendSpec, "backend", first="sim")

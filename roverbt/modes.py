@@ -20,7 +20,7 @@ import py_trees
 from roverbt.common.clock import Clock
 from roverbt.common.workers import WorkerSpec
 from roverbt.hardware.robot import Robot
-from roverbt.plugins import PluginError, entry_point_targets, load_target
+from roverbt.plugins import PluginError, load_group, load_target
 
 if TYPE_CHECKING:
     from roverbt.config import Config
@@ -176,13 +176,7 @@ def available_modes() -> dict[str, ModeSpec]:
     Raises:
         PluginError: an entry point that does not load or is not a ModeSpec of its name.
     """
-    out: dict[str, ModeSpec] = {}
-    for name, target in sorted(entry_point_targets(GROUP).items()):
-        spec = load_target(target, f"mode {name!r}")
-        if not isinstance(spec, ModeSpec) or spec.name != name:
-            raise PluginError(f"mode {name!r} ({target}) is not a ModeSpec named {name!r}")
-        out[name] = spec
-    return out
+    return load_group(GROUP, ModeSpec, "mode")
 
 
 def get_mode(name: str) -> ModeSpec:

@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import importlib
 from importlib.metadata import entry_points
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 
 class PluginError(ValueError):
@@ -35,3 +37,18 @@ def load_target(target: str, what: str) -> Any:
     except Exception as exc:  # noqa: BLE001 - a broken plug-in is reported in one line, whatever broke it
         raise PluginError(f"{what} ({target}) cannot be loaded: {type(exc).__name__}: {exc}") from None
     return obj
+
+
+def load_group(group: str, spec_type: type[T], what: str, first: str | None = None) -> dict[str, T]:
+    """Every plug-in of an entry-point group by name (``first`` leads, the rest by name).
+
+    Raises:
+        PluginError: an entry point that does not load, or is not a ``spec_type`` with the entry point's name.
+    """
+    out: dict[str, T] = {}
+    for name, target in sorted(entry_point_targets(group).items(), key=lambda item: (item[0] != first, item[0])):
+        spec = load_target(target, f"{what} {name!r}")
+        if not isinstance(spec, spec_type) or getattr(spec, "name", None) != name:
+            raise PluginError(f"{what} {name!r} ({target}) is not a {spec_type.__name__} named {name!r}")
+        out[name] = spec
+    return out

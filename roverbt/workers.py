@@ -6,7 +6,7 @@ import functools
 from collections.abc import Mapping
 
 from roverbt.common.workers import WorkerSpec
-from roverbt.plugins import PluginError, entry_point_targets, load_target
+from roverbt.plugins import load_group
 
 GROUP = "roverbt.workers"
 
@@ -23,13 +23,7 @@ def available_workers() -> dict[str, WorkerSpec]:
     Raises:
         PluginError: an entry point that does not load or is not a WorkerSpec of its name.
     """
-    out: dict[str, WorkerSpec] = {}
-    for name, target in sorted(entry_point_targets(GROUP).items()):
-        spec = load_target(target, f"worker {name!r}")
-        if not isinstance(spec, WorkerSpec) or spec.name != name:
-            raise PluginError(f"worker {name!r} ({target}) is not a WorkerSpec named {name!r}")
-        out[name] = spec
-    return out
+    return load_group(GROUP, WorkerSpec, "worker")
 
 
 def get_worker(name: str) -> WorkerSpec:
