@@ -184,6 +184,7 @@ def cmd_tree(args: argparse.Namespace) -> int:
     clock = SimClock()
     context = BuildContext(Robot(RecordingChassis(clock.now), kind=args.chassis), Config(), clock)
     root = mode.build(context)
+    context.services.close()
     if args.format == "dot":
         print(py_trees.display.dot_tree(root, with_blackboard_variables=True).to_string())
     elif args.format == "ascii":
