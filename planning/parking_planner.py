@@ -33,8 +33,8 @@ SUPERELLIPSE_POWER = 6
 VERIFY_MARGIN_M = 0.02
 
 # A parking manoeuvre turns at most this far beyond the range between its start and goal headings. Without
-# the bound the solver may settle on a plan that loops (a U-turn or a spiral out of the way and back), which
-# is three times as long, drifts on odometry and for an Ackermann car ends on a heading it cannot correct.
+# the bound the solver may settle on a plan that loops (a U-turn or a spiral out of the way and back), up to
+# three times as long: it drifts on odometry, and an Ackermann car ends it on a heading it cannot correct.
 HEADING_DETOUR_RAD = math.pi / 2
 
 # A plan that takes longer than this many times the straight distance at the top speed (or the turn at the top
