@@ -7,8 +7,6 @@ from typing import Any
 
 from roverbt.hardware.protocols import Battery, Buzzer, Chassis, Imu, Odometry, Servos
 
-ACTUATORS = ("chassis", "buzzer", "servos")
-
 
 class MissingDeviceError(ValueError):
     """A mode needs a device the backend does not have."""
@@ -62,15 +60,11 @@ class Robot:
         return frozenset(name for name, device in present.items() if device)
 
     def require(self, devices: tuple[str, ...], who: str, backend: str) -> None:
-        """Raises MissingDeviceError naming the first of ``devices`` this robot lacks."""
+        """Raises MissingDeviceError naming every one of ``devices`` this robot lacks."""
         missing = [d for d in devices if d not in self.devices]
         if missing:
             raise MissingDeviceError(f"{who} needs {', '.join(missing)}, which the {backend} backend does not have "
                                      f"(it has {', '.join(sorted(self.devices))})")
-
-    @property
-    def motion_owner(self) -> Any:
-        return self.owners.get("chassis")
 
     def drive(self, owner: Any, vx: float, vy: float, wz: float) -> None:
         self.owners["chassis"] = owner

@@ -96,6 +96,11 @@ class PlanResult:
     solution: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
     """The solver's primal and dual solution and the clearances it kept: what a re-plan warm-starts from."""
 
+    def summary(self) -> dict[str, float | int | bool]:
+        """A few figures for records and the live view (not the trajectory itself)."""
+        return {"duration_s": round(self.trajectory.duration, 2), "solve_ms": round(self.solve_ms, 1),
+                "attempts": self.attempts, "warm": self.warm, "reverses": self.trajectory.reverses}
+
 
 class ParkingPlanner:
     """Plans collision-free manoeuvres between two chassis-centre poses among rectangular obstacles.

@@ -62,7 +62,6 @@ class PlanService:
     def __init__(self, planner: ParkingPlanner) -> None:
         self.planner = planner
         self.generation = 0
-        self.requests = 0
         self._lock = threading.Lock()
         self._futures: list[concurrent.futures.Future] = []
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="parking-planner")
@@ -70,7 +69,6 @@ class PlanService:
     def request(self, req: PlanRequest) -> PlanTicket:
         """Queues ``req``; the answer comes on the ticket."""
         with self._lock:
-            self.requests += 1
             future = self._pool.submit(self.planner.plan, req.start, req.goal, list(req.obstacles), req.warm_from,
                                        list(req.via), list(req.fallback_via))
             self._futures = [f for f in self._futures if not f.done()] + [future]

@@ -127,7 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
         group = None
         for option in mode.options:
             if option.flag in seen:
-                continue
+                continue  # modes may share an option (the first one's help and choices stand)
+            if option.flag in run._option_string_actions:
+                raise PluginError(f"mode {mode.name!r} declares {option.flag}, which is an option of `roverbt run` "
+                                  f"itself: rename it")
             seen[option.flag] = option
             group = group or run.add_argument_group(f"{mode.name} mode")
             kwargs: dict[str, Any] = {"help": option.help, "dest": option.dest, "default": None}
@@ -225,13 +228,15 @@ def _print_summary(summary: dict[str, Any]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
     if args.trials is None and mode.trials is not None and not (
-            args.laps or args.ticks or args.duration or args.realtime or args.camera or args.backend):
+            args.laps or args.ticks or args.duration or args.realtime or args.camera or args.backend or args.record):
         args.trials = 1  # a mode with trials runs one when no other kind of run is asked for
     options = _mode_options(args, mode)
     config = _config_for(args, mode, options)
     if args.trials is not None:
         if args.realtime or args.camera or args.backend not in (None, "sim"):
             raise UsageError("--trials runs in the lockstep simulator: drop --realtime, --camera and --backend")
+        if args.record:
+            raise UsageError("--record writes one run, not trials: drop --trials, or --record")
         report = mode.run_trials(TrialRequest(config, args.chassis, args.trials, args.seed, options))
         print(json.dumps(report.summary) if args.json else report.text)
         return 0
@@ -254,8 +259,13 @@ def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
                   show_view: bool) -> dict[str, Any]:
     until = StopAfter(laps=args.laps if args.laps or args.ticks or args.duration else 1, ticks=args.ticks,
                       duration_s=args.duration)
-    runner = LockstepRunner(mode, config, args.chassis, args.seed, options=options)
-    recorder = Recorder(args.record) if args.record else None
+    recorder = Recorder(args.record) if args.record else None  # a bad path fails before anything is built
+    try:
+        runner = LockstepRunner(mode, config, args.chassis, args.seed, options=options)
+    except BaseException:
+        if recorder is not None:
+            recorder.close()
+        raise
     view = None
     if show_view:
         from roverbt.view import LiveView
@@ -292,6 +302,7 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
         raise UsageError("--laps is for lockstep runs in the simulator; use --duration")
     clock = WallClock()
     spec = available_backends()[backend]
+    recorder = Recorder(args.record) if args.record else None  # a bad path fails before the backend opens
     opened = spec.open(BackendRequest(args.chassis, config, args.seed, args.camera, clock.now,
                                       echo=not (show_view or args.json)))
     try:
@@ -301,7 +312,6 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
         robot = Robot.from_devices(watchdog, args.chassis, opened.devices)
         session = TreeSession(mode, robot, config, clock, options, backend=backend)
         runner = RealtimeRunner(session, opened.camera, watchdog, config.runner.tick_hz, clock.now)
-        recorder = Recorder(args.record) if args.record else None
         view = None
         if show_view:
             from roverbt.view import LiveView
@@ -321,18 +331,18 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
         duration = args.duration
         if duration is None and args.ticks is not None:
             duration = args.ticks / config.runner.tick_hz
-        try:
-            if view is not None:
-                with view:
-                    summary = runner.run(duration, on_tick, opened.threads)
-            else:
+        if view is not None:
+            with view:
                 summary = runner.run(duration, on_tick, opened.threads)
+        else:
+            summary = runner.run(duration, on_tick, opened.threads)
+    finally:
+        try:
+            opened.devices["chassis"].stop()
         finally:
+            opened.close()
             if recorder is not None:
                 recorder.close()
-    finally:
-        opened.devices["chassis"].stop()
-        opened.close()
     return {"mode": mode.name, "chassis": args.chassis, "backend": backend, **summary, **opened.summary()}
 
 
@@ -341,7 +351,11 @@ def _terminate(signum: int, frame: Any) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except PluginError as exc:  # a broken plug-in: say which, in one line
+        print(f"roverbt: error: {exc}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:

@@ -138,21 +138,6 @@ class Config:
     def __repr__(self) -> str:
         return f"Config({dict(self._sections)!r})"
 
-    @property
-    def sections(self) -> Mapping[str, Any]:
-        return self._sections
-
-    def section(self, name: str) -> Any:
-        """The section ``name``.
-
-        Raises:
-            ConfigError: no such section.
-        """
-        try:
-            return self._sections[name]
-        except KeyError:
-            raise ConfigError(f"unknown config section {name!r}; known: {', '.join(self._sections)}") from None
-
     def replace(self, **sections: Any) -> Config:
         """A copy with whole sections replaced: ``config.replace(lane_keeping=LaneKeepingConfig(...))``."""
         return Config({**self._sections, **sections})

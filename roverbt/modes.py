@@ -19,6 +19,7 @@ import py_trees
 
 from roverbt.common.clock import Clock
 from roverbt.common.workers import WorkerSpec
+from roverbt.hardware.protocols import DEVICE_NAMES
 from roverbt.hardware.robot import Robot
 from roverbt.plugins import PluginError, load_group, load_target
 
@@ -153,6 +154,12 @@ class ModeSpec:
     options: tuple[RunOption, ...] = ()
     trials: str | None = None
 
+    def __post_init__(self) -> None:
+        unknown = [d for d in self.devices if d not in DEVICE_NAMES]
+        if unknown:
+            raise ValueError(f"mode {self.name!r} names unknown devices {unknown}; "
+                             f"devices are {', '.join(DEVICE_NAMES)}")
+
     @property
     def section(self) -> str:
         """The config section's name: the mode's name with ``_`` for ``-``."""
@@ -194,13 +201,21 @@ def get_mode(name: str) -> ModeSpec:
 
 
 def mode_sections() -> list[tuple[str, Mapping[str, type]]]:
-    """(owner, sections) of every registered mode that has settings, for the configuration."""
-    return [(f"mode {m.name!r}", {m.section: m.config}) for m in available_modes().values() if m.config is not None]
+    """(owner, sections) of every registered mode that has settings (its own, and those of workers it brings
+    itself), for the configuration."""
+    out: list[tuple[str, Mapping[str, type]]] = []
+    for m in available_modes().values():
+        if m.config is not None:
+            out.append((f"mode {m.name!r}", {m.section: m.config}))
+        out += [(f"worker {w.name!r} of mode {m.name!r}", w.config) for w in m.workers if isinstance(w, WorkerSpec)]
+    return out
 
 
 def reload_plugins() -> None:
-    """Forgets the modes and workers found so far (after installing a plug-in in a running process)."""
+    """Forgets the modes, workers and backends found so far (after installing a plug-in in a running process)."""
+    from roverbt.backends import available_backends
     from roverbt.workers import available_workers
 
     available_modes.cache_clear()
     available_workers.cache_clear()
+    available_backends.cache_clear()

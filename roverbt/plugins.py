@@ -16,10 +16,16 @@ class PluginError(ValueError):
 
 
 def entry_point_targets(group: str) -> dict[str, str]:
-    """``{name: "module:attribute"}`` of the group's entry points; the first of a name wins."""
+    """``{name: "module:attribute"}`` of the group's entry points.
+
+    Raises:
+        PluginError: two installed packages register one name for different objects.
+    """
     out: dict[str, str] = {}
     for ep in entry_points(group=group):
-        out.setdefault(ep.name, ep.value)
+        if out.setdefault(ep.name, ep.value) != ep.value:
+            raise PluginError(f"{group} {ep.name!r} is registered twice, as {out[ep.name]} and {ep.value}: "
+                              f"uninstall one of the packages")
     return out
 
 

@@ -134,8 +134,8 @@ class RealtimeRunner:
         started = time.monotonic()
         try:
             self.start_threads()
-            for t in extra_threads:
-                t.start()
+            for t in extra_threads:  # a backend's threads (its close() ends them): one that dies ends the run
+                threading.Thread(target=self._guard(t.name, t.run), name=t.name, daemon=True).start()
             next_tick = time.monotonic()
             while not self.stop_event.is_set():
                 if duration_s is not None and time.monotonic() - started >= duration_s:
@@ -153,12 +153,14 @@ class RealtimeRunner:
                     next_tick = time.monotonic()  # running late: do not try to catch up in a burst
         finally:
             self.stop_event.set()
-            self.session.shutdown()
-            self.watchdog.stop()
-            for t in self._threads:
-                t.join(timeout=1.0)
-            self.camera.close()
-            self.wall_seconds = time.monotonic() - started
+            try:
+                self.session.shutdown()
+            finally:
+                self.watchdog.stop()
+                for t in self._threads:
+                    t.join(timeout=1.0)
+                self.camera.close()
+                self.wall_seconds = time.monotonic() - started
         if self.errors:
             raise WorkerDiedError("; ".join(self.errors))
         return {"ticks": self.ticks, "frames": self.frames, "worker_results": self.worker_results,

@@ -97,12 +97,18 @@ class TreeSession:
         specs = [w if isinstance(w, WorkerSpec) else get_worker(w) for w in mode.workers]
         self.workers = [ScheduledWorker(spec.name, spec.make(config)) for spec in specs]
         self.sensors = robot_sensors(robot)
-        self.inbox = Inbox()
+        # Workers and sensors post only what they declare; what the tree writes itself stays the tree's.
+        self.inbox = Inbox(tuple({k for w in self.workers for k in w.worker.keys} | {s.key for s in self.sensors}))
         self.context = BuildContext(robot, config, clock, dict(options or {}), lockstep=lockstep)
-        self.root = mode.build(self.context)
-        self.tree = py_trees.trees.BehaviourTree(self.root)
-        self.tree.add_pre_tick_handler(self.inbox.commit)
-        self.tree.setup(timeout=5.0)
+        try:
+            self.root = mode.build(self.context)
+            self.tree = py_trees.trees.BehaviourTree(self.root)
+            self.tree.add_pre_tick_handler(self.inbox.commit)
+            self.tree.setup(timeout=5.0)
+        except BaseException:
+            self.context.services.close()
+            robot.stop(None)
+            raise
         self._command_writer = py_trees.blackboard.Client(name="session/robot")
         self._command_writer.register_key(key=keys.COMMAND.path, access=py_trees.common.Access.WRITE)
 
@@ -155,9 +161,11 @@ class TreeSession:
         """Stops the tree (running behaviours terminate and cancel motion), closes the session's services,
         then stops the chassis, whatever they did."""
         try:
-            self.root.stop(py_trees.common.Status.INVALID)
-            self.tree.shutdown()
-            self.context.services.close()
+            try:
+                self.root.stop(py_trees.common.Status.INVALID)
+                self.tree.shutdown()
+            finally:
+                self.context.services.close()
         finally:
             self.robot.stop(None)
             if self.robot.buzzer is not None:

@@ -171,3 +171,37 @@ def test_a_plan_in_flight_is_cancelled_when_the_manoeuvre_is_interrupted():
         scene.start, scene.goal, scene.obstacles, None, tuple(scene.via)))
     assert ticket.wait(10.0) and not ticket.cancelled and not ticket.result().warm
     service.close()
+
+
+class _OffPlanTracker(py_trees.behaviour.Behaviour):
+    def __init__(self) -> None:
+        super().__init__("Track the plan")
+        self.off_plan = False
+
+    def update(self):
+        self.off_plan = True
+        return py_trees.common.Status.FAILURE
+
+
+class _ScriptedPlanner(py_trees.behaviour.Behaviour):
+    def __init__(self, outcomes: list[py_trees.common.Status]) -> None:
+        super().__init__("Plan the manoeuvre")
+        self.outcomes = outcomes
+
+    def update(self):
+        return self.outcomes.pop(0)
+
+
+def test_a_replan_that_fails_to_plan_ends_with_its_own_failure_not_another_replan():
+    from roverbt.actions.parking.manoeuvre import ReplanOnDivergence
+
+    ok, failed = py_trees.common.Status.SUCCESS, py_trees.common.Status.FAILURE
+    tracker = _OffPlanTracker()
+    planner = _ScriptedPlanner([ok, failed])
+    mode = ModeSpec("replan", "test", lambda ctx: ReplanOnDivergence(
+        py_trees.composites.Sequence("Plan and track", memory=True, children=[planner, tracker]), tracker,
+        ctx.robot, ctx.clock, max_replans=3))
+    h = TreeHarness(mode)
+    assert h.tick() == py_trees.common.Status.RUNNING  # off the plan: re-plan
+    assert h.tick() == py_trees.common.Status.FAILURE  # the re-plan's own failure passes through
+    assert h.root.replans == 1 and _read(parking_keys.PARKING_RESULT) is None

@@ -163,3 +163,26 @@ def test_a_run_reports_the_beeps_of_the_simulated_buzzer(creep_installed) -> Non
     summary = runner.run(StopAfter(ticks=30))
     assert summary["beeps"] == [{"t": 0.0, "frequency_hz": 1000.0, "duration_s": 0.1}]
     assert summary["distance_m"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_plug_in_option_that_clashes_with_roverbt_s_own_is_refused_in_one_line(tmp_path: Path, capsys) -> None:
+    from roverbt.cli import main
+
+    (tmp_path / "clashing_mode.py").write_text(
+        "import py_trees\nfrom roverbt.modes import ModeSpec, RunOption\n"
+        "MODE = ModeSpec('clashing', 'test', lambda ctx: py_trees.behaviours.Running(),\n"
+        "                options=(RunOption('--seed', 'mine'),))\n")
+    info = tmp_path / "clashing-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: clashing\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[roverbt.modes]\nclashing = clashing_mode:MODE\n")
+    sys.path.insert(0, str(tmp_path))
+    reload_plugins()
+    try:
+        assert main(["modes"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "mode 'clashing' declares --seed" in err[0]
+    finally:
+        sys.path.remove(str(tmp_path))
+        sys.modules.pop("clashing_mode", None)
+        reload_plugins()

@@ -10,5 +10,4 @@ PARKING_SLOT = Key("/parking/slot", "tuple[float, float, float]",
                    "target pose of the parking slot in the odom frame, from the park sign's sightings")
 PARKING_PLAN = Key("/parking/plan", "roverbt.planning.parking_planner.PlanResult",
                    "the manoeuvre being tracked (slot frame), with its solve time; replaced by each re-plan")
-PARKING_PLANS = Key("/parking/plans", "int", "how many plans the manoeuvre has asked for so far")
 PARKING_RESULT = Key("/parking/result", "str", "how the parking manoeuvre ended: 'parked' or 'failed: REASON'")

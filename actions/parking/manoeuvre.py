@@ -118,6 +118,7 @@ class TrackPlan(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name)
         for key in (parking_keys.PARKING_SLOT, parking_keys.PARKING_PLAN, keys.ODOMETRY):
             self.bb.register_key(key=key.path, access=Access.READ)
+        self.bb.register_key(key=parking_keys.PARKING_RESULT.path, access=Access.WRITE)
         self.off_plan = False
 
     def initialise(self) -> None:
@@ -126,6 +127,7 @@ class TrackPlan(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         where, plan = _pose_in_slot(self.bb), keys.read(self.bb, parking_keys.PARKING_PLAN)
         if where is None or plan is None:
+            write_result(self.bb, self.clock, "failed: no slot, plan or odometry")
             self.robot.stop(self)
             return Status.FAILURE
         traj, pose = plan.value.trajectory, where[0]
@@ -172,6 +174,7 @@ class ReplanOnDivergence(py_trees.decorators.Decorator):
             return Status.FAILURE
         self.replans += 1
         self.decorated.stop(Status.INVALID)  # the next tick asks for a new plan from where the car is
+        self.tracker.off_plan = False  # a failure of that new request is its own, not the tracker's
         self.feedback_message = f"re-planning ({self.replans})"
         return Status.RUNNING
 
@@ -192,6 +195,7 @@ class AlignAtGoal(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         where, plan = _pose_in_slot(self.bb), keys.read(self.bb, parking_keys.PARKING_PLAN)
         if where is None or plan is None:
+            write_result(self.bb, self.clock, "failed: no slot, plan or odometry")
             self.robot.stop(self)
             return Status.FAILURE
         traj, pose, cfg = plan.value.trajectory, where[0], self.config

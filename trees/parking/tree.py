@@ -1,7 +1,7 @@
 """The parking tree: follow the lane, locate the slot from the park sign, drive to the start, plan and park.
 
-``create_parking_subtree`` is what a mode embeds (self-driving parks with it); the ``parking`` mode is that
-subtree under a selector that holds the car stopped once it has finished, parked or failed. With
+``create_parking_subtree`` is what a mode that parks embeds (the self-driving course will); the ``parking``
+mode is that subtree under a selector that holds the car stopped once it has finished, parked or failed. With
 ``baseline="vendor"`` the planned manoeuvre is replaced by the vendor course's timed script.
 """
 
@@ -23,7 +23,7 @@ from roverbt.common.clock import Clock
 from roverbt.common.course import load_course
 from roverbt.conditions.parking import ParkingFinished
 from roverbt.hardware.robot import Robot
-from roverbt.modes import BuildContext
+from roverbt.modes import BuildContext, ModeOptionError
 from roverbt.planning.parking_planner import ParkingPlanner
 from roverbt.planning.parking_scenes import planner_for, scene_for
 from roverbt.planning.plan_service import PlanService
@@ -58,6 +58,9 @@ def create_parking_subtree(ctx: BuildContext, baseline: str | None = None,
     prior = course.slot_prior(pc.slot)
     slow = dataclasses.replace(ctx.config.lane_keeping, speed_m_s=pc.search_speed_m_s)
     if baseline == "vendor":
+        if vendor_approach_m is None:
+            raise ModeOptionError("the vendor baseline needs vendor_approach_m, where its script starts (the trial "
+                                  "runner places it from the script's displacement)")
         manoeuvre: py_trees.behaviour.Behaviour = py_trees.composites.Sequence("Vendor manoeuvre", memory=True,
                                                                                children=[
             TimedManoeuvre(robot, clock, vendor_parking_steps(robot.kind), "Timed script"),
@@ -65,6 +68,7 @@ def create_parking_subtree(ctx: BuildContext, baseline: str | None = None,
         approach = vendor_approach_m
     else:
         scene = scene_for(prior)
+        # The planner is built with the tree (about a second), never in a tick.
         service = ctx.services.get(f"plans/{robot.kind}/{pc.slot}", lambda: PlanService(
             shared_planner(robot.kind, pc.slot, pc.plan_cap_s, ctx.config.course.map)))
         manoeuvre = create_planned_manoeuvre_subtree(robot, clock, pc, service, scene,
