@@ -3,7 +3,7 @@ devices a mode needs."""
 
 from __future__ import annotations
 
-import shutil
+import contextlib
 import sys
 import threading
 import time
@@ -33,18 +33,25 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "creep_mode.py"
 @pytest.fixture
 def creep_installed(tmp_path: Path) -> Iterator[None]:
     """The example mode installed as a separate distribution would be: its module and an entry point."""
-    shutil.copy2(EXAMPLE, tmp_path / "creep_mode.py")
-    info = tmp_path / "creep_example-1.0.dist-info"
+    with _installed(tmp_path, "creep_mode", EXAMPLE.read_text()):
+        yield
+
+
+@contextlib.contextmanager
+def _installed(where: Path, module: str, source: str) -> Iterator[None]:
+    """``module`` (its ``MODE`` registered by entry point) as a separately installed distribution would be."""
+    (where / f"{module}.py").write_text(source)
+    info = where / f"{module}-1.0.dist-info"
     info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: creep-example\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text('[roverbt.modes]\ncreep = creep_mode:MODE\n')
-    sys.path.insert(0, str(tmp_path))
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {module}\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(f"[roverbt.modes]\n{module.removesuffix('_mode')} = {module}:MODE\n")
+    sys.path.insert(0, str(where))
     reload_plugins()
     try:
         yield
     finally:
-        sys.path.remove(str(tmp_path))
-        sys.modules.pop("creep_mode", None)
+        sys.path.remove(str(where))
+        sys.modules.pop(module, None)
         reload_plugins()
 
 
@@ -168,21 +175,10 @@ def test_a_run_reports_the_beeps_of_the_simulated_buzzer(creep_installed) -> Non
 def test_a_plug_in_option_that_clashes_with_roverbt_s_own_is_refused_in_one_line(tmp_path: Path, capsys) -> None:
     from roverbt.cli import main
 
-    (tmp_path / "clashing_mode.py").write_text(
-        "import py_trees\nfrom roverbt.modes import ModeSpec, RunOption\n"
-        "MODE = ModeSpec('clashing', 'test', lambda ctx: py_trees.behaviours.Running(),\n"
-        "                options=(RunOption('--seed', 'mine'),))\n")
-    info = tmp_path / "clashing-1.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: clashing\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text("[roverbt.modes]\nclashing = clashing_mode:MODE\n")
-    sys.path.insert(0, str(tmp_path))
-    reload_plugins()
-    try:
+    source = ("import py_trees\nfrom roverbt.modes import ModeSpec, RunOption\n"
+              "MODE = ModeSpec('clashing', 'test', lambda ctx: py_trees.behaviours.Running(),\n"
+              "                options=(RunOption('--seed', 'mine'),))\n")
+    with _installed(tmp_path, "clashing_mode", source):
         assert main(["modes"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "mode 'clashing' declares --seed" in err[0]
-    finally:
-        sys.path.remove(str(tmp_path))
-        sys.modules.pop("clashing_mode", None)
-        reload_plugins()

@@ -20,7 +20,7 @@ from roverbt.common.clock import Clock
 from roverbt.common.geometry import Pose, relative, wrap
 from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
-from roverbt.planning.parking_planner import PlanningError, PlanResult
+from roverbt.planning.parking_planner import PlanningError, PlanResult, Trajectory
 from roverbt.planning.parking_scenes import ParkingScene
 from roverbt.planning.plan_service import PlanRequest, PlanService, PlanTicket
 
@@ -35,6 +35,16 @@ def _pose_in_slot(bb: py_trees.blackboard.Client) -> tuple[Pose, float] | None:
 
 def write_result(bb: py_trees.blackboard.Client, clock: Clock, result: str) -> None:
     bb.set(parking_keys.PARKING_RESULT.path, Stamped(result, clock.now()), overwrite=True)
+
+
+def _on_plan(bb: py_trees.blackboard.Client, clock: Clock) -> tuple[Trajectory, Pose, float] | None:
+    """(the plan's trajectory, the car's pose in the slot frame, time since the plan arrived), or None, with
+    ``/parking/result`` written, when the slot, the plan or odometry is missing."""
+    where, plan = _pose_in_slot(bb), keys.read(bb, parking_keys.PARKING_PLAN)
+    if where is None or plan is None:
+        write_result(bb, clock, "failed: no slot, plan or odometry")
+        return None
+    return plan.value.trajectory, where[0], clock.now() - plan.stamp
 
 
 class RequestPlan(py_trees.behaviour.Behaviour):
@@ -125,13 +135,11 @@ class TrackPlan(py_trees.behaviour.Behaviour):
         self.off_plan = False
 
     def update(self) -> Status:
-        where, plan = _pose_in_slot(self.bb), keys.read(self.bb, parking_keys.PARKING_PLAN)
-        if where is None or plan is None:
-            write_result(self.bb, self.clock, "failed: no slot, plan or odometry")
+        on_plan = _on_plan(self.bb, self.clock)
+        if on_plan is None:
             self.robot.stop(self)
             return Status.FAILURE
-        traj, pose = plan.value.trajectory, where[0]
-        t = self.clock.now() - plan.stamp
+        traj, pose, t = on_plan
         if t >= traj.duration:
             return Status.SUCCESS
         ex, ey, eth = tracking_error(traj, t, pose)
@@ -193,13 +201,11 @@ class AlignAtGoal(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=parking_keys.PARKING_RESULT.path, access=Access.WRITE)
 
     def update(self) -> Status:
-        where, plan = _pose_in_slot(self.bb), keys.read(self.bb, parking_keys.PARKING_PLAN)
-        if where is None or plan is None:
-            write_result(self.bb, self.clock, "failed: no slot, plan or odometry")
+        on_plan = _on_plan(self.bb, self.clock)
+        if on_plan is None:
             self.robot.stop(self)
             return Status.FAILURE
-        traj, pose, cfg = plan.value.trajectory, where[0], self.config
-        t = self.clock.now() - plan.stamp
+        (traj, pose, t), cfg = on_plan, self.config
         goal = relative(self.scene.goal, pose)
         settled = math.hypot(goal[0], goal[1]) <= cfg.position_tolerance_m and \
             abs(math.degrees(wrap(goal[2]))) <= cfg.heading_tolerance_deg
