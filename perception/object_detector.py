@@ -2,7 +2,8 @@
 
 Takes roverbt's own model or a user's YOLOv5 / YOLOv8 / YOLO11 ONNX export, as long as its classes
 are the six road classes (in any order). Class names come from the model's ``names`` metadata (as
-Ultralytics exporters write it) or from a names file.
+Ultralytics exporters write it) or from a names file. The input size is the graph's when it is static;
+for a dynamic-shape export it is the one given (``detector.input_size``), else the ``imgsz`` metadata.
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from roverbt.perception.letterbox import Letterbox, letterbox
 from roverbt.perception.road_facts import RoadObjects
 from roverbt.perception.yolo_decode import LayoutError, decode, nms, output_layout
 
-DEFAULT_INPUT = (640, 640)  # for models whose input size is dynamic and not in their metadata
 MIN_FRAME_SIDE = 16
+INPUT_SIZE_FORM = "two positive whole numbers (height, width) such as [480, 640], or text N (square) or HxW"
 
 
 class ModelError(ValueError):
@@ -60,6 +61,25 @@ class Detection:
         if self.ground is not None:
             out["ground_m"] = [round(v, 3) for v in self.ground]
         return out
+
+
+def parse_input_size(value: Any, where: str = "input_size") -> tuple[int, int]:
+    """(height, width) from two positive ints (a list or tuple), or from text ``N`` (square) or ``HxW``.
+
+    Raises:
+        ValueError: anything else; the message names ``where`` and says what is accepted.
+    """
+    parts: Any = value
+    if isinstance(value, str):
+        text = value.strip().lower()
+        pieces = text.split("x")
+        parts = None
+        if len(pieces) in (1, 2) and all(p.strip().isascii() and p.strip().isdigit() for p in pieces):
+            parts = [int(p) for p in pieces] * (3 - len(pieces))
+    if (isinstance(parts, list | tuple) and len(parts) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in parts)):
+        return int(parts[0]), int(parts[1])
+    raise ValueError(f"{where} {value!r} is not an input size: give {INPUT_SIZE_FORM}")
 
 
 def parse_names(value: Any, where: str) -> tuple[str, ...]:
@@ -138,6 +158,8 @@ class DetectorConfig:
         threads: onnxruntime intra-op threads.
         box_bottom_m: height above the ground of each class's box bottom edge, for ground distances: the sign
             faces' lower edge, the traffic-light housing's lower edge, the crosswalk's near edge.
+        input_size: (height, width) the model was trained at; needed only for a dynamic-shape model without
+            ``imgsz`` metadata (a static input shape is read from the graph, and must then agree with it).
     """
 
     model: str | None = None
@@ -146,6 +168,11 @@ class DetectorConfig:
     iou: float = 0.45
     threads: int = 2
     box_bottom_m: dict[str, float] = field(default_factory=_box_bottom_heights)
+    input_size: tuple[int, int] | None = None
+
+    def __post_init__(self) -> None:
+        if self.input_size is not None:  # YAML gives a list; keep a tuple of ints
+            object.__setattr__(self, "input_size", parse_input_size(self.input_size, "detector.input_size"))
 
 
 class ObjectDetector:
@@ -159,15 +186,20 @@ class ObjectDetector:
         threads: onnxruntime intra-op threads.
         camera: camera model for ground distances (None: no ground estimates).
         box_bottom_m: height above ground of each class's box bottom edge.
+        input_size: (height, width) the model was trained at, for a dynamic-shape model; it wins over the
+            model's ``imgsz`` metadata. None: the graph's static shape, else the ``imgsz`` metadata.
 
     Raises:
-        ModelError: missing or corrupt file, an input that is not ``[1, 3, H, W]``, an output in neither
-            YOLO layout, or class names that are not the six road classes.
+        ModelError: missing or corrupt file, an input that is not ``[1, 3, H, W]``, a dynamic input size with
+            neither ``input_size`` nor ``imgsz`` metadata, an ``input_size`` that differs from a static input
+            shape, an output in neither YOLO layout, or class names that are not the six road classes.
+        ValueError: ``input_size`` is not two positive ints.
     """
 
     def __init__(self, model: str | Path | None = None, names: str | Path | None = None, confidence: float = 0.5,
                  iou: float = 0.45, threads: int = 2, camera: CameraModel | None = None,
-                 box_bottom_m: dict[str, float] | None = None) -> None:
+                 box_bottom_m: dict[str, float] | None = None, input_size: tuple[int, int] | None = None) -> None:
+        given = None if input_size is None else parse_input_size(input_size)
         path = Path(model) if model is not None else model_path("road_detector.onnx")
         if not path.is_file():
             raise ModelError(f"{path}: no such model file" + (" (pass --model FILE)" if model is None else ""))
@@ -187,7 +219,7 @@ class ObjectDetector:
         check_road_classes(self.names, str(path))
         inp = self.session.get_inputs()[0]
         self.input_name = inp.name
-        self.input_size = self._input_size(inp.shape, meta)
+        self.input_size = self._input_size(inp.shape, meta, given)
         self.input_dtype = np.float16 if inp.type == "tensor(float16)" else np.float32
         if inp.type not in ("tensor(float)", "tensor(float16)"):
             raise ModelError(f"{path}: input {inp.name!r} is {inp.type}; a float image tensor is needed")
@@ -204,21 +236,30 @@ class ObjectDetector:
         # Per class, a finer measurement of a detection's ground point from the frame (None: not measurable).
         self.ground_refiners: dict[str, Callable[[np.ndarray, Detection], tuple[float, float] | None]] = {}
 
-    def _input_size(self, shape: list, meta: dict[str, str]) -> tuple[int, int]:
+    def _input_size(self, shape: list, meta: dict[str, str], given: tuple[int, int] | None) -> tuple[int, int]:
+        """A static shape, else ``given``, else the ``imgsz`` metadata; never a guess."""
         if len(shape) != 4 or shape[1] != 3:
             raise ModelError(f"{self.path}: input shape {list(shape)} is not [1, 3, H, W]")
         h, w = shape[2], shape[3]
         if isinstance(h, int) and isinstance(w, int) and h > 0 and w > 0:
+            if given is not None and given != (h, w):
+                raise ModelError(f"{self.path}: the model's input is fixed at {h}x{w} and the configured input size "
+                                 f"{given[0]}x{given[1]} differs; drop detector.input_size / --imgsz, or export the "
+                                 f"model again at {given[0]}x{given[1]}")
             return h, w
+        if given is not None:
+            return given
+        hint = "give the size it was trained at with detector.input_size (or --imgsz on detect / eval-detector)"
         size = meta.get("imgsz")
-        if size:
-            try:
-                value = ast.literal_eval(size)
-                value = [value, value] if isinstance(value, int) else list(value)
-                return int(value[0]), int(value[1])
-            except (ValueError, SyntaxError, TypeError, IndexError):
-                pass
-        return DEFAULT_INPUT
+        if not size:
+            raise ModelError(f"{self.path}: the model's input size is dynamic and it carries no 'imgsz' metadata; "
+                             f"{hint}")
+        try:
+            value = ast.literal_eval(size.strip())
+            return parse_input_size([value, value] if isinstance(value, int) else list(value))
+        except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+            raise ModelError(f"{self.path}: the model's input size is dynamic and its 'imgsz' metadata {size[:40]!r} "
+                             f"is not a size; {hint}") from None
 
     def preprocess(self, frame: np.ndarray) -> tuple[np.ndarray, Letterbox]:
         """RGB uint8 frame -> (NCHW blob in 0..1, placement)."""

@@ -69,7 +69,8 @@ class RoadObjectsWorker:
 def make_road_detector(config: Any) -> ObjectDetector:
     """The road-object detector as the ``detector`` and ``camera`` sections describe it."""
     dc = config.detector
-    return ObjectDetector(dc.model, dc.names, dc.confidence, dc.iou, dc.threads, config.camera, dc.box_bottom_m)
+    return ObjectDetector(dc.model, dc.names, dc.confidence, dc.iou, dc.threads, config.camera, dc.box_bottom_m,
+                          dc.input_size)
 
 
 def _lane_worker(config: Any) -> OneKeyWorker:

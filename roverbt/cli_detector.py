@@ -8,6 +8,7 @@ from pathlib import Path
 
 from roverbt.common.course import load_course
 from roverbt.common.road_classes import ROAD_CLASSES
+from roverbt.perception.object_detector import parse_input_size
 from roverbt.perception.yolo_dataset import SPLITS, write_data_yaml, write_split
 from roverbt.tools.detection_frames import DetectionFrames
 
@@ -46,11 +47,23 @@ class InputError(ValueError):
     """A command-line path or value that cannot be used."""
 
 
+def _imgsz(text: str) -> tuple[int, int]:
+    """``--imgsz``: one positive int (square) or HxW such as 480x640 -> (height, width)."""
+    try:
+        return parse_input_size(text, "--imgsz")
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an input size: give N (square) or HxW such as 480x640, "
+                                         "positive whole numbers") from None
+
+
 def _add_model_options(p: argparse.ArgumentParser, int_at_least) -> None:
     p.add_argument("--model", metavar="FILE", help="ONNX model (default: the config's, else models/road_detector.onnx)")
     p.add_argument("--names", metavar="FILE", help="class names (data.yaml or one per line) for a model without them")
     p.add_argument("--conf", type=float, metavar="X", help="confidence threshold 0..1 (default from the config)")
     p.add_argument("--threads", type=int_at_least(1), help="onnxruntime threads (default from the config)")
+    p.add_argument("--imgsz", type=_imgsz, metavar="N|HxW",
+                   help="input size the model was trained at, for a dynamic-shape model without imgsz metadata "
+                        "(default: the config's detector.input_size)")
     p.add_argument("--config", metavar="FILE", help="YAML file overriding settings (see `roverbt config`)")
     p.add_argument("--json", action="store_true", help="print JSON")
 
@@ -81,7 +94,8 @@ def make_detector(args: argparse.Namespace):
     if not 0.0 <= conf <= 1.0:
         raise InputError(f"--conf {conf} must lie between 0 and 1")
     detector = dataclasses.replace(dc, model=args.model or dc.model, names=args.names or dc.names, confidence=conf,
-                                   threads=args.threads or dc.threads)
+                                   threads=args.threads or dc.threads,
+                                   input_size=dc.input_size if args.imgsz is None else args.imgsz)
     return make_road_detector(config.replace(detector=detector))
 
 

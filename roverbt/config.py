@@ -162,7 +162,7 @@ class Config:
             for key, value in values.items():
                 if key not in known:
                     raise ConfigError(f"{where}: {name} has no setting {key!r}")
-                changes[key] = _coerce(value, getattr(current, key), f"{where}: {name}.{key}")
+                changes[key] = _coerce(value, getattr(current, key), f"{where}: {name}.{key}", known[key].type)
             try:
                 sections[name] = dataclasses.replace(current, **changes)
             except ValueError as exc:
@@ -181,7 +181,9 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _coerce(value: Any, default: Any, where: str) -> Any:
+def _coerce(value: Any, default: Any, where: str, annotation: Any = None) -> Any:
+    if default is None and isinstance(value, list) and str(annotation).startswith("tuple"):
+        return tuple(value)  # an optional tuple (say, an input size): the section's __post_init__ checks it
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise ConfigError(f"{where} must be true or false")

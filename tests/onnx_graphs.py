@@ -65,3 +65,13 @@ def yolov8_columns(boxes: list[tuple[float, float, float, float, int, float]], c
         out[0, :4, i] = (cx, cy, w, h)
         out[0, 4 + c, i] = score
     return out
+
+
+def add_metadata(path: Path, **entries: object) -> Path:
+    """Adds ``key = str(value)`` metadata entries to a saved model (e.g. ``imgsz=[480, 640]``, as Ultralytics does)."""
+    model = onnx.load(str(path))
+    for key, value in entries.items():
+        entry = model.metadata_props.add()
+        entry.key, entry.value = key, str(value)
+    onnx.save(model, str(path))
+    return path
