@@ -12,6 +12,7 @@ from roverbt.common import keys
 from roverbt.common.chassis_geometry import geometry
 from roverbt.common.clock import Clock
 from roverbt.hardware.robot import Robot
+from roverbt.perception.lane_estimate import LaneEstimate
 
 
 def pivot_x(kind: str) -> float:
@@ -57,25 +58,57 @@ class LaneKeepingConfig:
                              f"chassis limit of {MAX_SPEED_M_S} m/s")
 
 
+class LineChoice:
+    """Which line to follow where the bands see more than one: a branch's line leaving or joining the road's.
+
+    ``prefer`` is ``"left"`` (per band, the left-most line: the road's own edge line, which a branch leaving or
+    joining from the right never crosses), ``"right"`` (per band, the right-most line: into a branch that leaves
+    to the right, and along it until it joins the road again), or ``"vendor"`` (each band's largest blob). One
+    choice is shared by the behaviours that drive along the lane in a tree.
+    """
+
+    def __init__(self, prefer: str = "left") -> None:
+        self.prefer = prefer
+
+    def select(self, lane: LaneEstimate) -> LaneEstimate:
+        """The observation with its line fitted through the chosen blob of each band."""
+        if self.prefer == "vendor" or not lane.forked:
+            return lane
+        pick = (lambda band: band[0]) if self.prefer == "left" else (lambda band: band[-1])
+        return lane.through([pick(band) if band else None for band in lane.candidates_m])
+
+
 class FollowLane(py_trees.behaviour.Behaviour):
     """Drives along the lane centre, the followed line ``line_offset_m`` to its left.
 
-    Speed falls from ``speed_m_s`` towards ``weak_speed_fraction`` of it as fewer ROI bands see the line.
-    Always RUNNING while it has a lane estimate; FAILURE when the blackboard has none.
+    Speed falls from ``speed_m_s`` towards ``weak_speed_fraction`` of it as fewer ROI bands see the line
+    (subclasses cap it further in :meth:`speed_cap`). Always RUNNING while it has a lane estimate; FAILURE when
+    the blackboard has none.
+
+    Args:
+        choice: which line to follow where a band sees several (None: the vendor's, each band's largest).
     """
 
-    def __init__(self, robot: Robot, clock: Clock, config: LaneKeepingConfig, name: str = "Follow lane") -> None:
+    def __init__(self, robot: Robot, clock: Clock, config: LaneKeepingConfig, name: str = "Follow lane",
+                 choice: LineChoice | None = None) -> None:
         super().__init__(name)
         self.robot = robot
         self.clock = clock
         self.config = config
+        self.choice = choice
         self.pivot = pivot_x(robot.kind)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.LANE.path, access=Access.READ)
 
+    def speed_cap(self) -> float | None:
+        """The most this behaviour lets the car drive now, m/s (None: the config's speed alone)."""
+        return None
+
     def update(self) -> Status:
         obs = keys.read(self.bb, keys.LANE)
         lane = None if obs is None else obs.value
+        if lane is not None and self.choice is not None:
+            lane = self.choice.select(lane)
         cfg = self.config
         target = None if lane is None else lane.centre_point(self.pivot + cfg.lookahead_m, cfg.line_offset_m)
         if target is None:
@@ -83,6 +116,13 @@ class FollowLane(py_trees.behaviour.Behaviour):
             return Status.FAILURE
         fraction = cfg.weak_speed_fraction + (1.0 - cfg.weak_speed_fraction) * lane.strength
         v = cfg.speed_m_s * fraction
+        cap = self.speed_cap()
+        if cap is not None:
+            v = min(v, max(0.0, cap))
+        if v <= 1e-3:
+            self.robot.stop(self)
+            self.feedback_message = "held at 0"
+            return Status.RUNNING
         wz = v * pure_pursuit_curvature(target, self.pivot)
         wz = max(-cfg.max_yaw_rate, min(cfg.max_yaw_rate, wz))
         self.robot.drive(self, v, 0.0, wz)

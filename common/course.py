@@ -6,11 +6,13 @@ slot lies from its sign, the obstacles around the slot) and finds everything els
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from roverbt.common.road_classes import LIGHT_STATES
@@ -50,6 +52,43 @@ class CourseError(ValueError):
     """A course map that cannot be used; the message says what is wrong."""
 
 
+@dataclass(frozen=True)
+class Branch:
+    """A one-way road that leaves the loop to the right and joins it again further on.
+
+    Its reference line is its own yellow edge line (on the driver's left, like the loop's): it leaves the loop's
+    yellow line at ``from_s`` tangentially, crosses the loop's lanes, and merges into the loop's yellow line at
+    ``to_s``. The lane lies to the line's right.
+
+    Attributes:
+        name: the branch's name in the course file.
+        path: its yellow line as an open path.
+        from_s: where it leaves the loop (arc length along the loop's yellow line).
+        to_s: where it joins the loop again.
+        lanes: lanes to the line's right (one: a white edge line bounds it).
+    """
+
+    name: str
+    path: Track
+    from_s: float
+    to_s: float
+    lanes: int = 1
+
+
+@dataclass(frozen=True)
+class CrosswalkPrior:
+    """What the controller may know of a crosswalk beforehand: its length along the road and where its stop
+    line lies (the crosswalk itself, and so the stop line, is found by the detector).
+
+    Attributes:
+        length: the zebra's length along the road, m.
+        stop_line_before: from the stop line's near edge to the zebra's near edge, m (0: no stop line).
+    """
+
+    length: float
+    stop_line_before: float
+
+
 @dataclass
 class CourseMap:
     """A loaded world. ``track`` is the yellow edge line; lanes lie to its right (inside the loop)."""
@@ -71,6 +110,8 @@ class CourseMap:
     parking: dict[str, Any] = field(default_factory=dict)
     light_cycle: tuple[float, float] = (6.0, 8.0)
     light_script: tuple[tuple[float, str], ...] = ()
+    branches: tuple[Branch, ...] = ()
+    trials: dict[str, Any] = field(default_factory=dict)
 
     def light_state(self, t: float) -> str:
         """The traffic light's state at sim time ``t``: the script's latest entry, else the timed cycle
@@ -127,6 +168,20 @@ class CourseMap:
                          (float(car.get("length", 0.32)), float(car.get("width", 0.26))),
                          float(self.parking.get("gap", 0.02)), float(self.parking.get("wall", 0.05)))
 
+    def crosswalk_prior(self) -> CrosswalkPrior:
+        """The first crosswalk's length and stop-line offset.
+
+        Raises:
+            CourseError: the course has no crosswalk.
+        """
+        crossings = self.props_of("crosswalk")
+        if not crossings:
+            raise CourseError(f"course {self.name!r} has no crosswalk")
+        xw = crossings[0]
+        stop = xw.get("stop_line") or {}
+        before = float(stop["distance"]) + float(stop["width"]) if stop else 0.0
+        return CrosswalkPrior(float(xw.get("length", 0.3)), before)
+
     def slot_size(self, kind: str) -> tuple[float, float]:
         """(length, width) of a slot: along and across the parked car."""
         slot = self.parking[kind]
@@ -161,7 +216,44 @@ def light_script(value: Any, where: str) -> tuple[tuple[float, str], ...]:
 
 
 def default_course_path() -> Path:
-    return Path(str(resources.files("roverbt.common") / "courses" / "default.yaml"))
+    return builtin_course_path("default")
+
+
+def builtin_course_path(name: str) -> Path:
+    """The file of a course shipped with roverbt (``default``, ``self-driving``)."""
+    return Path(str(resources.files("roverbt.common") / "courses" / f"{name}.yaml"))
+
+
+def builtin_courses() -> tuple[str, ...]:
+    folder = resources.files("roverbt.common") / "courses"
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml")))
+
+
+def course_path(value: str | Path | None) -> Path:
+    """A course file from a path, the name of a built-in course, or None (the default course)."""
+    if value is None:
+        return default_course_path()
+    if isinstance(value, str) and value in builtin_courses() and not Path(value).exists():
+        return builtin_course_path(value)
+    return Path(value)
+
+
+def _branch(track: Track, entry: Any, where: str) -> Branch:
+    name = str(entry.get("name", "branch"))
+    from_s = float(entry["from_s"]) % track.length
+    pieces = [tuple(p) for p in entry["pieces"]]
+    try:
+        path = Track(track.pose_at(from_s), pieces, closed=False)
+    except ValueError as exc:
+        raise CourseError(f"{where}: branch {name!r}: {exc}") from None
+    x, y, heading = path.pose_at(path.length)
+    (to_s,), (lateral,) = track.project(np.array([[x, y]]))
+    joined = track.pose_at(float(to_s))
+    turn = (heading - joined[2] + math.pi) % (2 * math.pi) - math.pi
+    if abs(float(lateral)) > 0.01 or abs(turn) > math.radians(2.0):
+        raise CourseError(f"{where}: branch {name!r} must end on the loop's yellow line and along it; it ends "
+                          f"{abs(float(lateral)):.3f} m off it, {math.degrees(turn):+.1f} degrees across it")
+    return Branch(name, path, from_s, float(to_s), int(entry.get("lanes", 1)))
 
 
 def _rgb(value: Any, name: str) -> tuple[int, int, int]:
@@ -174,12 +266,12 @@ def load_course(path: str | Path | None = None) -> CourseMap:
     """Loads a world description.
 
     Args:
-        path: a YAML file; None for the built-in default world.
+        path: a YAML file, the name of a built-in course (``default``, ``self-driving``), or None for the default.
 
     Raises:
         CourseError: unreadable file or a missing / malformed entry.
     """
-    path = Path(path) if path is not None else default_course_path()
+    path = course_path(path)
     try:
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
@@ -205,6 +297,7 @@ def load_course(path: str | Path | None = None) -> CourseMap:
                 raise CourseError(f"world file {path}: sign kind {prop.get('kind')!r} is not one of {SIGN_KINDS}")
             prop["s"] = float(prop["s"]) % track.length
         start = data.get("start") or {}
+        branches = tuple(_branch(track, b, f"world file {path}") for b in data.get("branches") or [])
         return CourseMap(
             name=str(data.get("name", path.stem)),
             mat_size=(float(data["mat"]["size"][0]), float(data["mat"]["size"][1])),
@@ -225,6 +318,8 @@ def load_course(path: str | Path | None = None) -> CourseMap:
                          float((data.get("traffic_light") or {}).get("green_s", 8.0))),
             light_script=light_script((data.get("traffic_light") or {})["script"], f"world file {path}")
             if (data.get("traffic_light") or {}).get("script") else (),
+            branches=branches,
+            trials=dict(data.get("trials") or {}),
         )
     except CourseError:
         raise

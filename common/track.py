@@ -1,7 +1,8 @@
-"""A closed road path made of straight and circular segments, with arc-length queries.
+"""A road path made of straight and circular segments, with arc-length queries.
 
-The path is the road's reference line (the continuous yellow edge line). Lateral offsets are
-positive to the left of the direction of travel.
+The path is a road's reference line (its continuous yellow edge line): closed for the course's loop, open
+for a branch that leaves the loop and joins it again. Lateral offsets are positive to the left of the
+direction of travel.
 """
 
 from __future__ import annotations
@@ -44,9 +45,16 @@ class Segment:
 
 
 class Track:
-    """A closed path built from ``("line", length)`` and ``("arc", radius, degrees)`` pieces."""
+    """A path built from ``("line", length)`` and ``("arc", radius, degrees)`` pieces.
 
-    def __init__(self, start: tuple[float, float, float], pieces: list[tuple]) -> None:
+    Args:
+        start: the first piece's start pose (x, y, heading).
+        pieces: the pieces in order.
+        closed: the path must end where it starts (a loop; arc lengths wrap round); False for an open path,
+            whose arc lengths are clamped to its ends.
+    """
+
+    def __init__(self, start: tuple[float, float, float], pieces: list[tuple], closed: bool = True) -> None:
         x, y, h = start
         s = 0.0
         segs: list[Segment] = []
@@ -61,10 +69,13 @@ class Track:
             segs.append(seg)
             x, y, h = seg.end()
             s += seg.length
-        if math.hypot(x - start[0], y - start[1]) > 1e-6:
+        if closed and math.hypot(x - start[0], y - start[1]) > 1e-6:
             raise ValueError(f"track does not close: ends {math.hypot(x - start[0], y - start[1]):.3f} m from start")
+        if not segs:
+            raise ValueError("a path needs at least one piece")
         self.segments = segs
         self.length = s
+        self.closed = closed
 
     @classmethod
     def rounded_rectangle(cls, centre: tuple[float, float], size: tuple[float, float], corner_radius: float,
@@ -86,7 +97,7 @@ class Track:
 
     def pose_at(self, s: float, lateral: float = 0.0) -> tuple[float, float, float]:
         """World pose (x, y, heading) at arc length ``s``, shifted ``lateral`` metres to the left."""
-        s = s % self.length
+        s = s % self.length if self.closed else min(max(s, 0.0), self.length)
         seg = self.segments[-1]
         for candidate in self.segments:
             if s < candidate.s0 + candidate.length:
@@ -106,9 +117,11 @@ class Track:
         return x - lateral * math.sin(h), y + lateral * math.cos(h), h
 
     def sample(self, step: float, lateral: float = 0.0) -> np.ndarray:
-        """Points (N, 2) along the path every ``step`` metres, offset ``lateral`` to the left."""
+        """Points (N, 2) along the path every ``step`` metres, offset ``lateral`` to the left (an open path's
+        end included)."""
         n = max(8, int(math.ceil(self.length / step)))
-        return np.array([self.pose_at(i * self.length / n, lateral)[:2] for i in range(n)])
+        count = n if self.closed else n + 1
+        return np.array([self.pose_at(i * self.length / n, lateral)[:2] for i in range(count)])
 
     def project(self, points: np.ndarray, near_s: float | None = None,
                 window: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
@@ -157,10 +170,10 @@ class Track:
             best_d = np.where(better, dist, best_d)
             best_s = np.where(better, s, best_s)
             best_l = np.where(better, lat, best_l)
-        return best_s % self.length, best_l
+        return (best_s % self.length if self.closed else best_s), best_l
 
     def _segments_near(self, near_s: float | None, window: float) -> list[Segment]:
-        if near_s is None:
+        if near_s is None or not self.closed:
             return self.segments
         out = []
         for seg in self.segments:

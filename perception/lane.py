@@ -38,6 +38,8 @@ class LaneResult:
         centers: per ROI, the line centre (x, y) in full-frame pixels, or None where the band saw none.
         areas: per ROI, the largest contour's area in pixels (0 where none).
         weights: the ROI weights, in the same order.
+        candidates: per ROI, the centres (x, y) of every line blob in the band, left to right (the vendor
+            follows the largest; where a branch leaves or joins the road a band holds two).
     """
 
     angle: float | None
@@ -45,6 +47,7 @@ class LaneResult:
     centers: tuple[tuple[float, float] | None, ...]
     areas: tuple[float, ...]
     weights: tuple[float, ...]
+    candidates: tuple[tuple[tuple[float, float], ...], ...] = ()
 
     @property
     def found(self) -> bool:
@@ -68,15 +71,26 @@ def _merge_spans(spans: list[tuple[int, int]]) -> list[tuple[int, int]]:
     return merged
 
 
+def contours_above(binary: np.ndarray, min_area: float = MIN_CONTOUR_AREA) -> list[tuple[np.ndarray, float]]:
+    """The external contours of area above ``min_area``, with their areas, in OpenCV's order."""
+    contours = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_TC89_L1)[-2]
+    scored = [(c, math.fabs(cv2.contourArea(c))) for c in contours]
+    return [(c, a) for c, a in scored if a > min_area]
+
+
 def largest_contour(binary: np.ndarray, min_area: float = MIN_CONTOUR_AREA) -> tuple[np.ndarray, float] | None:
     """The external contour of largest area above ``min_area``, with its area; None if there is none."""
-    contours = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_TC89_L1)[-2]
     best, best_area = None, min_area
-    for c in contours:
-        area = math.fabs(cv2.contourArea(c))
+    for c, area in contours_above(binary, min_area):
         if area > best_area:
             best, best_area = c, area
     return None if best is None else (best, best_area)
+
+
+def _box_centre(contour: np.ndarray, x0: int, y0: int) -> tuple[float, float]:
+    """The vendor's centre of a blob: the midpoint of two opposite corners of its rotated bounding box."""
+    box = np.intp(cv2.boxPoints(cv2.minAreaRect(contour)))
+    return (box[0, 0] + box[2, 0]) / 2 + x0, (box[0, 1] + box[2, 1]) / 2 + y0
 
 
 class LaneDetector:
@@ -132,21 +146,19 @@ class LaneDetector:
         spans = self.binary_rows(rgb)
         centers: list[tuple[float, float] | None] = []
         areas: list[float] = []
+        candidates: list[tuple[tuple[float, float], ...]] = []
         for y0, y1, x0, x1, _ in self.rois:
             span = next(((a, b) for a, b in spans if a <= y0 and min(y1, h) <= b), None)
-            if span is None:
+            blobs = [] if span is None else contours_above(spans[span][y0 - span[0]:min(y1, h) - span[0], x0:x1])
+            if not blobs:
                 centers.append(None)
                 areas.append(0.0)
+                candidates.append(())
                 continue
-            band = spans[span][y0 - span[0]:min(y1, h) - span[0], x0:x1]
-            found = largest_contour(band)
-            if found is None:
-                centers.append(None)
-                areas.append(0.0)
-                continue
-            box = np.intp(cv2.boxPoints(cv2.minAreaRect(found[0])))
-            centers.append(((box[0, 0] + box[2, 0]) / 2 + x0, (box[0, 1] + box[2, 1]) / 2 + y0))
+            found = max(blobs, key=lambda ca: ca[1])  # the first of equal areas, as the vendor's loop keeps it
+            centers.append(_box_centre(found[0], x0, y0))
             areas.append(found[1])
+            candidates.append(tuple(sorted(_box_centre(c, x0, y0) for c, _ in blobs)))
         weighted = 0.0
         max_center_x = -1.0
         for c, roi in zip(centers, self.rois, strict=True):
@@ -156,7 +168,8 @@ class LaneDetector:
         angle = None
         if weighted != 0:
             angle = math.degrees(-math.atan((weighted / self.weight_sum - w / 2.0) / (h / 2.0)))
-        return LaneResult(angle, max_center_x, tuple(centers), tuple(areas), tuple(r[4] for r in self.rois))
+        return LaneResult(angle, max_center_x, tuple(centers), tuple(areas), tuple(r[4] for r in self.rois),
+                          tuple(candidates))
 
     def process(self, frame: np.ndarray, stamp: float) -> LaneResult:
         """Worker interface: ``stamp`` is carried by the caller; detection does not depend on it."""

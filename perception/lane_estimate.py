@@ -25,6 +25,9 @@ class LaneEstimate:
         line_y_m: fitted lateral position of the line at the car centre (x = 0), None when not found.
         heading_rad: direction of the line relative to the car's heading (positive: line turns left).
         last_seen: stamp of the latest frame in which the line was found (this one if found), or None.
+        candidates_m: per ROI band, the ground points of every line blob it saw, left first (y falling);
+            more than one where a branch's line leaves or joins the road's. The fields above follow the
+            vendor's choice (each band's largest blob); :meth:`through` fits another choice.
     """
 
     detection: LaneResult
@@ -32,6 +35,26 @@ class LaneEstimate:
     line_y_m: float | None
     heading_rad: float | None
     last_seen: float | None
+    candidates_m: tuple[tuple[tuple[float, float], ...], ...] = ()
+
+    @property
+    def forked(self) -> bool:
+        """Whether some band saw more than one line."""
+        return any(len(c) > 1 for c in self.candidates_m)
+
+    def through(self, points: list[tuple[float, float] | None]) -> LaneEstimate:
+        """The same observation with the line fitted through one chosen point per band (None: none there).
+
+        Args:
+            points: per band, in the order of ``candidates_m``, the chosen ground point or None.
+        """
+        chosen = [(p, w) for p, w in zip(points, self.detection.weights, strict=True) if p is not None]
+        if not chosen:
+            return LaneEstimate(self.detection, (), None, None, self.last_seen, self.candidates_m)
+        pts = np.array([p for p, _ in chosen])
+        a, b = fit_line(pts, np.array([w for _, w in chosen]))
+        return LaneEstimate(self.detection, tuple((float(x), float(y)) for x, y in pts), a, math.atan(b),
+                            self.last_seen, self.candidates_m)
 
     @property
     def found(self) -> bool:
@@ -99,14 +122,27 @@ class LaneEstimator:
 
     def process(self, frame: np.ndarray, stamp: float) -> LaneEstimate:
         det = self.detector(frame)
+        candidates = self._candidates(det)
         found = [(c, w) for c, w in zip(det.centers, det.weights, strict=True) if c is not None]
         if not found:
-            return LaneEstimate(det, (), None, None, self._last_seen)
+            return LaneEstimate(det, (), None, None, self._last_seen, candidates)
         ground = self.camera.pixels_to_ground(np.array([c for c, _ in found]))
         ok = np.isfinite(ground).all(axis=1)
         if not ok.any():
-            return LaneEstimate(det, (), None, None, self._last_seen)
+            return LaneEstimate(det, (), None, None, self._last_seen, candidates)
         pts = ground[ok]
         a, b = fit_line(pts, np.array([w for _, w in found])[ok])
         self._last_seen = stamp
-        return LaneEstimate(det, tuple((float(x), float(y)) for x, y in pts), a, math.atan(b), stamp)
+        return LaneEstimate(det, tuple((float(x), float(y)) for x, y in pts), a, math.atan(b), stamp, candidates)
+
+    def _candidates(self, det: LaneResult) -> tuple[tuple[tuple[float, float], ...], ...]:
+        flat = [c for band in det.candidates for c in band]
+        if not flat:
+            return tuple(() for _ in det.candidates)
+        ground = self.camera.pixels_to_ground(np.array(flat))
+        out, i = [], 0
+        for band in det.candidates:
+            pts = [(float(x), float(y)) for x, y in ground[i:i + len(band)] if math.isfinite(x) and math.isfinite(y)]
+            out.append(tuple(sorted(pts, key=lambda p: -p[1])))
+            i += len(band)
+        return tuple(out)

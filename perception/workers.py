@@ -78,24 +78,34 @@ def _lane_worker(config: Any) -> OneKeyWorker:
     return OneKeyWorker(keys.LANE, LaneEstimator(LaneDetector(lc.color, lc.lab_config, lc.rois), config.camera).process)
 
 
-def _park_sign_worker(config: Any) -> OneKeyWorker | RoadObjectsWorker:
+def _road_objects_worker(config: Any) -> RoadObjectsWorker:
+    """The detector, the park sign's foot measured on its face's lower edge."""
     finder = ParkSignFinder(config.camera, config.park_sign.face_bottom_m, config.lane.lab_config)
-    if config.park_sign.finder == "colour":
-        return OneKeyWorker(keys.PARK_SIGN, finder.process)
     detector = make_road_detector(config)
+    _refine_park_sign(detector, finder)
+    return RoadObjectsWorker(detector)
 
+
+def _park_sign_worker(config: Any) -> OneKeyWorker | RoadObjectsWorker:
+    if config.park_sign.finder == "colour":
+        finder = ParkSignFinder(config.camera, config.park_sign.face_bottom_m, config.lane.lab_config)
+        return OneKeyWorker(keys.PARK_SIGN, finder.process)
+    return _road_objects_worker(config)
+
+
+def _refine_park_sign(detector: ObjectDetector, finder: ParkSignFinder) -> None:
     def face_edge(frame: Any, d: Detection) -> tuple[float, float] | None:
         sighting = finder.measure(frame, d.box, pad=DETECTED_SIGN_PAD_PX)
         return None if sighting is None else (sighting.x_m, sighting.y_m)
 
     # A box's bottom is good to a pixel or two (several cm at 2 m); parking needs the face's exact lower edge.
     detector.ground_refiners["park"] = face_edge
-    return RoadObjectsWorker(detector)
 
 
 LANE = WorkerSpec("lane", "the yellow edge line: band centres, ground line and heading (vendor algorithm)",
                   _lane_worker, {"lane": LaneDetectionConfig})
-ROAD_OBJECTS = WorkerSpec("road-objects", "signs, traffic lights and crosswalks by the ONNX detector",
-                          lambda config: RoadObjectsWorker(make_road_detector(config)), {"detector": DetectorConfig})
+ROAD_OBJECTS = WorkerSpec("road-objects", "signs, traffic lights and crosswalks by the ONNX detector (the park "
+                          "sign's foot measured on its face)", _road_objects_worker,
+                          {"detector": DetectorConfig, "park_sign": ParkSignConfig, "lane": LaneDetectionConfig})
 PARK_SIGN = WorkerSpec("park-sign", "the park sign's foot on the ground (colour and corners, or the detector)",
                        _park_sign_worker, {"park_sign": ParkSignConfig})

@@ -23,7 +23,7 @@ from roverbt.cli_detector import (
 )
 from roverbt.common.chassis_geometry import CHASSIS_TYPES
 from roverbt.common.clock import SimClock, WallClock
-from roverbt.common.course import CourseError
+from roverbt.common.course import CourseError, builtin_courses
 from roverbt.config import Config, ConfigError, load_config
 from roverbt.hardware.backends import BackendError, BackendRequest
 from roverbt.hardware.none import RecordingChassis
@@ -114,7 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--config", metavar="FILE", help="YAML file overriding settings (see `roverbt config`)")
     run.add_argument("--lab-config", metavar="FILE", help="vendor-format lab_config.yaml colour thresholds")
     run.add_argument("--world", metavar="FILE", help="course map the simulator builds its world from and the "
-                                                    "controller reads its prior from (default: built-in)")
+                                                    "controller reads its prior from: a file, or a built-in course "
+                                                    f"({', '.join(builtin_courses())}); default: the mode's own")
     run.add_argument("--backend", choices=tuple(available_backends()),
                      help="what the commands drive: sim (default) or none (with --camera: printed, not sent)")
     run.add_argument("--realtime", action="store_true",
@@ -171,7 +172,7 @@ def _config_for(args: argparse.Namespace, mode: ModeSpec, options: dict[str, Any
         overrides["lane"] = {"lab_config": args.lab_config}
     if args.world is not None:
         overrides["course"] = {"map": args.world}
-    return config.with_overrides(overrides, "command line") if overrides else config
+    return mode.configured(config.with_overrides(overrides, "command line") if overrides else config)
 
 
 def cmd_modes() -> int:
@@ -185,7 +186,7 @@ def cmd_modes() -> int:
 def cmd_tree(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
     clock = SimClock()
-    context = BuildContext(Robot(RecordingChassis(clock.now), kind=args.chassis), Config(), clock)
+    context = BuildContext(Robot(RecordingChassis(clock.now), kind=args.chassis), mode.configured(Config()), clock)
     root = mode.build(context)
     context.services.close()
     if args.format == "dot":

@@ -40,12 +40,15 @@ class LockstepRunner:
         start: the car's start pose in the world (default: the course's start, jittered by the seed).
         world: the course (default: the configured course map).
         options: the mode's extra run options by dest.
+        stall_s: the run ends once the car has stood still this long (None: never; a mode that waits, at a red
+            light say, gives a longer one).
     """
 
     def __init__(self, mode: ModeSpec, config: Config, chassis: str = "mecanum", seed: int = 0,
                  start: tuple[float, float, float] | None = None, world: CourseMap | None = None,
-                 options: dict[str, Any] | None = None) -> None:
+                 options: dict[str, Any] | None = None, stall_s: float | None = STALL_S) -> None:
         self.config = config
+        self.stall_s = stall_s
         self.mode = mode
         self.seed = seed
         sim = config.sim
@@ -78,7 +81,8 @@ class LockstepRunner:
 
     @property
     def stalled(self) -> bool:
-        return self._still_since is not None and self.clock.now() - self._still_since >= STALL_S
+        return (self.stall_s is not None and self._still_since is not None
+                and self.clock.now() - self._still_since >= self.stall_s)
 
     def done(self, until: StopAfter) -> bool:
         return (self.finished or (until.laps is not None and self.car.metrics.laps >= until.laps)

@@ -10,6 +10,7 @@ ModeSpec, and one entry-point line::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -143,6 +144,8 @@ class ModeSpec:
         options: extra ``roverbt run`` options.
         trials: ``"module:function"`` of its trial runner (TrialRequest -> TrialReport), loaded only when asked
             for, so the tree never imports the simulator tools; None when the mode has none.
+        world: the course it runs on when the configuration names none (``course.map`` unset): a built-in
+            course's name or a file; None for the default course.
     """
 
     name: str
@@ -153,6 +156,7 @@ class ModeSpec:
     devices: tuple[str, ...] = ("chassis", "camera")
     options: tuple[RunOption, ...] = ()
     trials: str | None = None
+    world: str | None = None
 
     def __post_init__(self) -> None:
         unknown = [d for d in self.devices if d not in DEVICE_NAMES]
@@ -164,6 +168,12 @@ class ModeSpec:
     def section(self) -> str:
         """The config section's name: the mode's name with ``_`` for ``-``."""
         return self.name.replace("-", "_")
+
+    def configured(self, config: Any) -> Any:
+        """``config`` with the mode's own world as the course when the configuration names none."""
+        if self.world is None or config.course.map is not None:
+            return config
+        return config.replace(course=dataclasses.replace(config.course, map=self.world))
 
     def run_trials(self, request: TrialRequest) -> TrialReport:
         """Runs the mode's trials.

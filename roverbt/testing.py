@@ -37,7 +37,7 @@ from roverbt.perception.lane_estimate import LaneEstimate
 
 
 def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands: int | tuple[int, ...] = 3,
-                  seen_at: float | None = 0.0) -> LaneEstimate:
+                  seen_at: float | None = 0.0, fork_heading_deg: float | None = None) -> LaneEstimate:
     """A hand-made lane observation: the line ``line_y_m`` left of the car centre, at ``heading_deg``.
 
     Args:
@@ -46,17 +46,27 @@ def lane_estimate(line_y_m: float | None = 0.18, heading_deg: float = 0.0, bands
         bands: how many of the default ROI bands saw the line (nearest first), 0..3, or which ones
             (indices into the default ROIs, 0 = nearest).
         seen_at: stamp of the latest frame that saw the line: the observation's own stamp when it sees one.
+        fork_heading_deg: a branch's line leaves this one at the car, this many degrees to its right (the
+            bands see both; the vendor's fields keep the first line).
     """
     weights = tuple(r[4] for r in DEFAULT_ROIS)
     seen = tuple(range(bands)) if isinstance(bands, int) else tuple(bands)
     if line_y_m is None or not seen:
         det = LaneResult(None, -1.0, (None,) * len(weights), (0.0,) * len(weights), weights)
-        return LaneEstimate(det, (), None, None, seen_at)
+        return LaneEstimate(det, (), None, None, seen_at, tuple(() for _ in weights))
     centers = tuple((100.0, 465.0 - 60.0 * i) if i in seen else None for i in range(len(weights)))
     det = LaneResult(10.0, 100.0, centers, tuple(400.0 if c else 0.0 for c in centers), weights)
     h = math.radians(heading_deg)
-    pts = tuple((x, line_y_m + math.tan(h) * x) for i, x in enumerate((0.37, 0.44, 0.52)) if i in seen)
-    return LaneEstimate(det, pts, line_y_m, h, seen_at)
+    band_x = (0.37, 0.44, 0.52)
+    pts = tuple((x, line_y_m + math.tan(h) * x) for i, x in enumerate(band_x) if i in seen)
+    candidates = [[(x, line_y_m + math.tan(h) * x)] if i in seen else [] for i, x in enumerate(band_x)]
+    if fork_heading_deg is not None:
+        # A second line leaving the first at the car centre, ``fork_heading_deg`` to the right of it.
+        hf = h - math.radians(fork_heading_deg)
+        for i, x in enumerate(band_x):
+            if i in seen:
+                candidates[i] = sorted([*candidates[i], (x, line_y_m + math.tan(hf) * x)], key=lambda p: -p[1])
+    return LaneEstimate(det, pts, line_y_m, h, seen_at, tuple(tuple(c) for c in candidates))
 
 
 class TreeHarness:
@@ -81,8 +91,8 @@ class TreeHarness:
                  **options: dict[str, Any]) -> None:
         py_trees.blackboard.Blackboard.clear()
         self.mode = get_mode(mode) if isinstance(mode, str) else mode
-        self.config = (config or Config()).with_overrides(options, "TreeHarness options") if options else (
-            config or Config())
+        base = self.mode.configured(config or Config())
+        self.config = base.with_overrides(options, "TreeHarness options") if options else base
         self.clock = SimClock()
         self.chassis = RecordingChassis(self.clock.now)
         self.buzzer = SimBuzzer(self.clock.now)

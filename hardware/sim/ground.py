@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from roverbt.common.course import CourseMap
+from roverbt.common.course import Branch, CourseMap
+from roverbt.common.track import Track
 
 _SHIFT = 4  # fixed-point bits for sub-pixel polygon drawing
 
@@ -38,11 +39,12 @@ class _Painter:
         cv2.fillPoly(self.image, [self.to_px(polygon_xy)], color, lineType=cv2.LINE_AA, shift=_SHIFT)
 
     def strip(self, s0: float, s1: float, lat0: float, lat1: float, color: tuple[int, int, int],
-              step: float = 0.01) -> None:
-        """Fills the band between two lateral offsets over the arc-length range [s0, s1]."""
+              step: float = 0.01, path: Track | None = None) -> None:
+        """Fills the band between two lateral offsets over the arc-length range [s0, s1] of ``path`` (the loop's
+        yellow line unless given)."""
         n = max(2, int(np.ceil((s1 - s0) / step)) + 1)
         ss = np.linspace(s0, s1, n)
-        track = self.world.track
+        track = path or self.world.track
         a = np.array([track.pose_at(s, lat0)[:2] for s in ss])
         b = np.array([track.pose_at(s, lat1)[:2] for s in ss[::-1]])
         self.fill(np.vstack([a, b]), color)
@@ -75,13 +77,27 @@ def paint_ground(world: CourseMap, resolution_m: float = 0.002) -> GroundTexture
         while s + cl["dash"] <= world.track.length:
             p.strip(s, s + cl["dash"], -lane * lw + cl["width"] / 2, -lane * lw - cl["width"] / 2, c["white"])
             s += period
+    # A branch's asphalt goes over the loop's white lines where it crosses them (the junction's mouth).
+    for branch in world.branches:
+        _paint_branch(p, world, branch)
     p.ring(world.yellow_width / 2, -world.yellow_width / 2, c["yellow"])
+    for branch in world.branches:
+        p.strip(0.0, branch.path.length, world.yellow_width / 2, -world.yellow_width / 2, c["yellow"],
+                path=branch.path)
     h = world.mat_size[1]
     world_from_tex = np.array([[resolution_m, 0.0, 0.5 * resolution_m],
                                [0.0, -resolution_m, h - 0.5 * resolution_m],
                                [0.0, 0.0, 1.0]])
     return GroundTexture(p.image, resolution_m,
                          world_from_tex)
+
+
+def _paint_branch(p: _Painter, world: CourseMap, branch: Branch) -> None:
+    c, path, width = world.colors, branch.path, branch.lanes * world.lane_width
+    p.strip(0.0, path.length, world.outer_margin, -width - world.inner_margin, c["asphalt"], path=path)
+    if world.inner_edge_width > 0:
+        half = world.inner_edge_width / 2
+        p.strip(0.0, path.length, -width + half, -width - half, c["white"], path=path)
 
 
 def _paint_crosswalk(p: _Painter, world: CourseMap, xw: dict) -> None:
