@@ -48,10 +48,11 @@ class StopLineWithinReach(_Reads):
 
 
 class InCrosswalkZone(_Reads):
-    """SUCCESS from ``before_m`` before the crosswalk's near edge until the rear bumper is past its far edge."""
+    """SUCCESS from ``before_m`` before the crosswalk's near edge until the rear bumper is ``after_m`` past its far
+    edge (a margin for the estimate's error)."""
 
-    def __init__(self, before_m: float, name: str = "In the crosswalk zone?") -> None:
-        super().__init__(name, driving_keys.CROSSWALK, lambda a: a.near_edge_m <= before_m and a.clear_m > 0.0,
+    def __init__(self, before_m: float, after_m: float = 0.0, name: str = "In the crosswalk zone?") -> None:
+        super().__init__(name, driving_keys.CROSSWALK, lambda a: a.near_edge_m <= before_m and a.clear_m > -after_m,
                          lambda a: f"zebra {a.near_edge_m:+.2f} m, clear in {a.clear_m:.2f} m")
 
 

@@ -24,6 +24,7 @@ class SelfDrivingConfig:
         stop_margin_m: stop with the front bumper this far before the stop line.
         stop_gain: approach speed per metre still to go before the stop point, 1/s.
         crosswalk_slow_before_m: slow down once the crosswalk's near edge is this close to the front bumper.
+        crosswalk_clear_after_m: ... and stay slow until the rear bumper is this far past its far edge.
         crosswalk_edge_px: a crosswalk box whose bottom is this close to the frame's bottom is cut off by it, and
             says nothing of the near edge.
         crosswalk_sightings: sightings that place a crosswalk before it is acted on.
@@ -49,6 +50,7 @@ class SelfDrivingConfig:
     stop_margin_m: float = 0.08
     stop_gain: float = 1.5
     crosswalk_slow_before_m: float = 0.5
+    crosswalk_clear_after_m: float = 0.05
     crosswalk_edge_px: int = 8
     crosswalk_sightings: int = 3
     sign_window: int = 10

@@ -28,7 +28,7 @@ from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
 
 SAME_CROSSWALK_M = 0.3  # sightings farther than this from the estimate are of another crosswalk (or wrong)
-FORGET_BEHIND_M = 0.3  # the estimate is dropped once the rear bumper is this far past the far edge
+FORGET_BEHIND_M = 0.5  # the estimate is dropped once the rear bumper is this far past the far edge
 
 
 @dataclass(frozen=True)
@@ -131,12 +131,17 @@ class StopBeforeLine(FollowLane):
         super().__init__(robot, clock, lane, name, choice)
         self.driving = config
         self.bb.register_key(key=driving_keys.CROSSWALK.path, access=Access.READ)
+        self.arrived = False
+
+    def initialise(self) -> None:
+        self.arrived = False
 
     def speed_cap(self) -> float | None:
         ahead = keys.read(self.bb, driving_keys.CROSSWALK)
-        if ahead is None or ahead.value is None:
+        if self.arrived or ahead is None or ahead.value is None:
             return 0.0
         to_go = ahead.value.stop_line_m - self.driving.stop_margin_m
         if to_go <= 0.005:
+            self.arrived = True  # held from here on: the estimate's jitter must not creep the car on
             return 0.0
         return min(self.driving.slow_speed_m_s, 0.015 + self.driving.stop_gain * to_go)

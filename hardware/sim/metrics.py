@@ -66,7 +66,8 @@ class LaneMetrics:
         self._max_abs = max(self._max_abs, abs(self.cross_track))
         self._samples += 1
         departed = not bool(on_road[1:].all())
-        if departed and not self._departed:
+        # A car placed with a wheel on a line has not departed; leaving the road after that counts.
+        if departed and not self._departed and self._samples > 1:
             self.departures += 1
         self._departed = departed
         s_now = float(ss[0])

@@ -79,7 +79,7 @@ def create_self_driving_subtree(ctx: BuildContext) -> py_trees.behaviour.Behavio
                 create_parking_subtree(ctx),
                 _branch("Parking failed", RecordParkingResult(clock, "failed: the parking subtree gave up"),
                         StopChassis(robot, "Hold stopped after a failure"))])),
-        _branch("Crosswalk zone", InCrosswalkZone(config.crosswalk_slow_before_m),
+        _branch("Crosswalk zone", InCrosswalkZone(config.crosswalk_slow_before_m, config.crosswalk_clear_after_m),
                 Announce(clock, "crosswalk: slow"), FollowLane(robot, clock, slow, "Follow lane slowly", choice)),
         _branch("Right turn", RightTurnConfirmed(), Announce(clock, "right sign: take the right branch"),
                 TakeRightBranch(robot, clock, cruise, config, choice)),

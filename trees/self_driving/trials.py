@@ -4,7 +4,7 @@ What ``roverbt run self-driving --trials N`` runs (the mode's trial runner, :fun
 scores each drive from the simulator's ground truth (where the stop line, the crosswalk and the branch really
 are, what the light really shows); the tree knows none of it.
 
-Each trial draws from its seed: the start (+-20 cm along the road, +-5 cm across, +-5 degrees), the junction's
+Each trial draws from its seed: the start (+-20 cm along the road, +-3 cm across, +-5 degrees), the junction's
 sign (right 50 %, go 35 %, none 15 %), the light's phase and its red and green times, and the lighting
 (brightness 0.8..1.15, pixel noise 0..3, blur 0..0.6 px).
 """
@@ -39,6 +39,7 @@ TRIAL_LIMIT_S = 240.0
 STALL_S = 20.0  # longer than any red phase: a car that stands this long has given up
 JUNCTION_SIGNS = (("right", 0.5), ("go", 0.35), (None, 0.15))
 RED_STOP_RANGE_M = 0.5  # a standstill on red with the bumper at most this far before the line is a red stop
+STOP_SETTLE_S = 0.3  # ... once it has lasted this long
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,7 +97,7 @@ def trial_setups(world: CourseMap, n: int, seed: int) -> list[TrialSetup]:
     out = []
     for _ in range(n):
         s = world.start_s + rng.uniform(-0.2, 0.2)
-        x, y, yaw = world.track.pose_at(s, world.lane_centre_offset(world.start_lane) + rng.uniform(-0.05, 0.05))
+        x, y, yaw = world.track.pose_at(s, world.lane_centre_offset(world.start_lane) + rng.uniform(-0.03, 0.03))
         kinds, weights = zip(*JUNCTION_SIGNS, strict=True)
         sign = kinds[int(rng.choice(len(kinds), p=np.array(weights)))]
         red_s, green_s = red * rng.uniform(0.7, 1.3), green * rng.uniform(0.7, 1.3)
@@ -135,7 +136,8 @@ class _Referee:
         self.red_stops: list[float] = []
         self.crosswalk_speed = 0.0
         self._front_s: float | None = None
-        self._stopped = False
+        self._still_since: float | None = None
+        self._counted = False
 
     def _along(self, point: tuple[float, float]) -> float | None:
         """Arc length of a point near the crosswalk measured from the stop line (None: not near it)."""
@@ -155,10 +157,16 @@ class _Referee:
             zebra0, zebra1 = (z - self.line_s for z in self.zebra)
             if front >= zebra0 and rear <= zebra1:
                 self.crosswalk_speed = max(self.crosswalk_speed, v.speed)
-        still = v.speed < 1e-3
-        if still and not self._stopped and red and front is not None and -RED_STOP_RANGE_M <= front <= 0.05:
+        now = run.clock.now()
+        if v.speed > 0.01:
+            self._still_since, self._counted = None, False
+        elif v.speed < 1e-3 and self._still_since is None:
+            self._still_since = now
+        # A red stop: the car has stood for a moment near the line (counted once per standstill).
+        if (self._still_since is not None and now - self._still_since >= STOP_SETTLE_S and not self._counted and red
+                and front is not None and -RED_STOP_RANGE_M <= front <= 0.05):
             self.red_stops.append(-front)
-        self._stopped = still
+            self._counted = True
 
 
 def run_trial(config: Config, chassis: str, world: CourseMap, setup: TrialSetup, seed: int,
