@@ -252,8 +252,11 @@ def open_sim(request: BackendRequest) -> OpenBackend:
 
     def summary() -> dict[str, Any]:
         m = car.metrics
-        return {"laps": m.laps, "departures": m.departures, "cross_track_rms_m": round(m.cross_track_rms, 4),
-                "cross_track_max_m": round(m.cross_track_max, 4), "distance_m": round(m.distance_m, 3)}
+        out = {"laps": m.laps, "departures": m.departures, "cross_track_rms_m": round(m.cross_track_rms, 4),
+               "cross_track_max_m": round(m.cross_track_max, 4), "distance_m": round(m.distance_m, 3)}
+        if car.world.branches:
+            out["branches_taken"] = sorted(m.branches_taken)
+        return out
 
     return OpenBackend(car.devices(), SimCamera(car, request.now), (stepper,), stepper.stop_event.set, summary)
 
