@@ -58,6 +58,21 @@ RIGHT_SIGN = Key("/perception/right_sign", "roverbt.perception.object_detector.D
 PARK_SIGN = Key("/perception/park_sign", "roverbt.perception.park_sign.SignSighting | None",
                 "the park sign in the latest frame: ground position in the car frame, or None (from the "
                 "detector, or the colour-and-shape finder)")
+POSE = Key("/perception/pose", "roverbt.perception.human.results.PoseLandmarks | None",
+           "the most prominent person's 33 body landmarks (pixels, normalised, visibility, metres), None when "
+           "nobody is seen (MediaPipe Pose)")
+HANDS = Key("/perception/hands", "roverbt.perception.human.results.Hands",
+            "the hands in the latest frame: 21 landmarks in pixels and the person's handedness each (MediaPipe Hands)")
+FACES = Key("/perception/faces", "roverbt.perception.human.results.Faces",
+            "face boxes with 6 keypoints in pixels, best first (MediaPipe Face Detection)")
+FACE_MESH = Key("/perception/face_mesh", "roverbt.perception.human.results.FaceMeshes",
+                "face meshes: 478 points in pixels with the irises (MediaPipe Face Mesh)")
+SEGMENTATION = Key("/perception/segmentation", "roverbt.perception.human.results.SegmentationMask",
+                   "how likely each pixel is a person's, and the share of the frame that is (MediaPipe Selfie "
+                   "Segmentation)")
+OBJECTS_3D = Key("/perception/objects_3d", "roverbt.perception.human.results.Objects3D",
+                 "3-D boxes of one class of object (cup, shoe, chair or camera) in the latest frame (MediaPipe "
+                 "Objectron)")
 ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]",
                "wheel-odometry pose (x, y, yaw) in the odom frame (where the run started)")
 COMMAND = Key("/robot/command", "tuple[float, float, float]", "the chassis command (vx, vy, wz) last sent")

@@ -21,6 +21,7 @@ from roverbt.cli_detector import (
     cmd_detect,
     cmd_eval_detector,
 )
+from roverbt.cli_see import add_see_parser, cmd_see
 from roverbt.common.chassis_geometry import CHASSIS_TYPES
 from roverbt.common.clock import SimClock, WallClock
 from roverbt.common.course import CourseError, builtin_courses
@@ -144,6 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
             group.add_argument(option.flag, **kwargs)
     add_dataset_parser(sub, _int_at_least)
     add_detector_parsers(sub, _int_at_least)
+    add_see_parser(sub, _int_at_least)
     return parser
 
 
@@ -372,6 +374,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_detect(args)
         if args.command == "eval-detector":
             return cmd_eval_detector(args)
+        if args.command == "see":
+            return cmd_see(args)
         return cmd_run(args)
     except (UsageError, *USAGE_ERRORS) as exc:
         print(f"roverbt: error: {exc}", file=sys.stderr)

@@ -158,14 +158,20 @@ class TreeSession:
         return None if tip is None else tip.name
 
     def shutdown(self) -> None:
-        """Stops the tree (running behaviours terminate and cancel motion), closes the session's services,
-        then stops the chassis, whatever they did."""
+        """Stops the tree (running behaviours terminate and cancel motion), closes the session's services and
+        the workers that hold resources (a ``close()``), then stops the chassis, whatever they did."""
         try:
             try:
                 self.root.stop(py_trees.common.Status.INVALID)
                 self.tree.shutdown()
             finally:
-                self.context.services.close()
+                try:
+                    self.context.services.close()
+                finally:
+                    for scheduled in self.workers:
+                        close = getattr(scheduled.worker, "close", None)
+                        if callable(close):
+                            close()
         finally:
             self.robot.stop(None)
             if self.robot.buzzer is not None:
