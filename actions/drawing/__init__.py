@@ -1,0 +1,1 @@
+"""Fingertip drawing: a trail of the index fingertip, started, lifted and cleared by hand gestures."""

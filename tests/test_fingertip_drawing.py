@@ -1,0 +1,122 @@
+"""Fingertip drawing's tree fed a scripted stream of hand landmarks (TreeHarness), and its --save file."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from roverbt.actions.drawing import keys as drawing_keys
+from roverbt.common import keys
+from roverbt.perception.hand_gesture import classify_gesture
+from roverbt.perception.human.results import Hand, Hands
+from roverbt.testing import TreeHarness
+from tests.test_hand_gesture import RULE_HANDS, make_hand
+
+FRAME = (640, 480)
+
+
+def _hand(gesture: str, tip: tuple[float, float]) -> Hands:
+    """One hand showing ``gesture`` with its index fingertip (landmark 8) at ``tip`` pixels."""
+    points = make_hand(RULE_HANDS[gesture])
+    points = points + (np.array(tip) - points[8])
+    assert classify_gesture(points) == gesture
+    empty = np.zeros((21, 3), np.float32)
+    return Hands(FRAME, (Hand("Right", 0.9, points.astype(np.float32), empty, empty),))
+
+
+class Script:
+    """Posts one hand frame per tick from a list of (gesture or None, tip)."""
+
+    def __init__(self, frames: list[tuple[str | None, tuple[float, float]]]) -> None:
+        self.frames = iter(frames)
+
+    def __call__(self, h: TreeHarness) -> None:
+        gesture, tip = next(self.frames)
+        h.set(keys.HANDS, Hands(FRAME, ()) if gesture is None else _hand(gesture, tip))
+
+
+def _trail():
+    import py_trees
+
+    client = py_trees.blackboard.Client(name="test-reader")
+    client.register_key(key=drawing_keys.TRAIL.path, access=py_trees.common.Access.READ)
+    return client.get(drawing_keys.TRAIL.path).value
+
+
+def _circle(n: int, centre=(320.0, 240.0), radius=80.0) -> list[tuple[float, float]]:
+    return [(centre[0] + radius * math.cos(2 * math.pi * i / n), centre[1] + radius * math.sin(2 * math.pi * i / n))
+            for i in range(n)]
+
+
+def _run(frames) -> TreeHarness:
+    h = TreeHarness("fingertip-drawing")
+    h.tick(len(frames), before=Script(frames))
+    return h
+
+
+def test_one_held_starts_the_trail_and_the_stroke_is_traced_within_2_px():
+    stroke = _circle(60)
+    frames = [("one", stroke[0])] * 6 + [("one", p) for p in stroke]
+    h = _run(frames)
+    trail = _trail()
+    assert trail.state == "drawing" and len(trail.strokes) == 1
+    drawn = np.array(trail.strokes[0])
+    # Every scripted point is within 2 px of the drawn polyline's points, and every drawn point is on the stroke.
+    for p in stroke:
+        assert np.min(np.hypot(*(drawn - p).T)) <= 2.0
+    assert np.all(np.abs(np.hypot(*(drawn - (320.0, 240.0)).T) - 80.0) <= 2.0)
+    assert h.last_command == (0.0, 0.0, 0.0)  # the robot stays still
+
+
+def test_five_frames_of_one_are_not_enough_and_points_closer_than_5_px_are_not_added():
+    assert _run([("one", (100.0, 100.0))] * 5) and _trail().state == "idle"
+    frames = [("one", (100.0, 100.0))] * 6 + [("one", (102.0, 100.0)), ("one", (104.0, 100.0)), ("one", (106.0, 100.0))]
+    _run(frames)
+    assert _trail().strokes == (((100.0, 100.0), (106.0, 100.0)),)
+
+
+def test_two_lifts_the_pen_and_one_puts_it_down_for_a_new_stroke():
+    first = [(100.0 + 10 * i, 100.0) for i in range(10)]
+    frames = [("one", first[0])] * 6 + [("one", p) for p in first]
+    frames += [("two", (300.0 + 10 * i, 300.0)) for i in range(10)]  # moving while lifted draws nothing
+    frames += [("one", (400.0, 100.0))] * 6 + [("one", (400.0, 100.0 + 10 * i)) for i in range(5)]
+    _run(frames)
+    trail = _trail()
+    assert trail.state == "drawing" and len(trail.strokes) == 2
+    assert trail.strokes[0] == tuple(first)
+    assert all(y < 200 for _, y in trail.strokes[1]) and trail.strokes[1][0] == (400.0, 100.0)
+
+
+def test_five_clears_and_stops_and_no_hand_changes_nothing():
+    frames = [("one", (100.0, 100.0))] * 6 + [("one", (100.0 + 10 * i, 100.0)) for i in range(10)]
+    frames += [(None, (0.0, 0.0))] * 20
+    _run(frames)
+    trail = _trail()
+    assert trail.state == "drawing" and trail.points == 10
+    frames += [("five", (300.0, 300.0))] + [("one", (300.0, 300.0 + 10 * i)) for i in range(3)]
+    _run(frames)
+    trail = _trail()
+    assert trail.state == "idle" and trail.strokes == ()
+
+
+def test_save_writes_the_drawing(tmp_path):
+    out = tmp_path / "drawing.png"
+    stroke = [(100.0 + 5 * i, 200.0) for i in range(80)]
+    h = TreeHarness("fingertip-drawing", run_options={"save": str(out)})
+    h.tick(86, before=Script([("one", stroke[0])] * 6 + [("one", p) for p in stroke]))
+    h.shutdown()
+    image = cv2.imread(str(out))
+    assert image is not None and image.shape[:2] == (480, 640)
+    ink = image.min(axis=2) < 128
+    assert ink[195:206, 110:490].any(axis=0).all()  # the line, end to end
+    assert not ink[:150].any() and not ink[260:].any()
+
+
+def test_save_to_a_missing_folder_is_refused(tmp_path):
+    from roverbt.modes import ModeOptionError
+
+    with pytest.raises(ModeOptionError, match="no folder"):
+        TreeHarness("fingertip-drawing", run_options={"save": str(tmp_path / "no" / "x.png")})
