@@ -19,9 +19,13 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_modes_lists_lane_keeping(capsys):
+def test_modes_lists_every_mode_with_its_description(capsys):
     code, out, _ = _run(capsys, "modes")
-    assert code == 0 and out.startswith("lane-keeping") and "yellow" in out
+    lines = out.splitlines()
+    names = [line.split()[0] for line in lines]
+    assert code == 0 and names == sorted(names)
+    assert {"lane-keeping", "parking", "self-driving", "fingertip-drawing"} <= set(names)
+    assert "yellow" in next(line for line in lines if line.startswith("lane-keeping"))
 
 
 @pytest.mark.parametrize("fmt, needle", [("unicode", "Follow lane"), ("ascii", "Follow lane"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -26,6 +26,8 @@ from roverbt.hardware.sim.devices import (
 )
 from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
+from roverbt.hardware.sim.people import ScriptedPerson
+from roverbt.hardware.sim.person import PosedPerson
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
 
 
@@ -68,6 +70,9 @@ class SimCar:
     ``imu`` (see :mod:`roverbt.hardware.sim.devices`), all on the car's sim time ``time``; ``devices()`` names
     them. Bus servo 4 tilts the camera: ``camera`` is the camera model at the servo's current tilt, and frames
     are rendered with it (renderers per 0.1 degree of tilt share one painted ground).
+
+    ``people`` are scripted people (:class:`~roverbt.hardware.sim.people.ScriptedPerson`, added with
+    :meth:`add_person`) walking and posing on the car's sim time; frames draw them among the upright props.
     """
 
     def __init__(self, world: CourseMap, kind: str, camera: CameraModel, seed: int = 0,
@@ -103,6 +108,7 @@ class SimCar:
         self.metrics.update(self.vehicle)
         self.time = 0.0
         self.light_script: tuple[tuple[float, str], ...] = ()
+        self.people: list[ScriptedPerson] = []
         self._lock = threading.Lock()
         self.odometry_device = SimOdometry(lambda: self.odometry)
         self.buzzer = SimBuzzer(lambda: self.time)
@@ -150,12 +156,26 @@ class SimCar:
         """Scripts the traffic light for this run: ``[(time_s, state), ...]`` replaces the world's cycle."""
         self.light_script = light_script(script, "script_light")
 
+    def add_person(self, person: ScriptedPerson | Mapping[str, Any]) -> ScriptedPerson:
+        """Adds a scripted person (or one from script data, see :mod:`roverbt.hardware.sim.people`)."""
+        if not isinstance(person, ScriptedPerson):
+            person = ScriptedPerson.from_dict(person)
+        with self._lock:
+            self.people.append(person)
+        return person
+
+    def people_at(self, t: float | None = None) -> list[PosedPerson]:
+        """The people posed and placed at sim time ``t`` (default: now): ground truth for tests."""
+        t = self.time if t is None else t
+        return [p.at(t) for p in self.people]
+
     def render(self) -> np.ndarray:
         with self._lock:
             pose = self.vehicle.pose
             light = self.light_state()
             step = self._tilt_step()
-        return self._renderer_for(step).render(pose, light, self.render_options, self.rng)
+            people = self.people_at(self.time) if self.people else ()
+        return self._renderer_for(step).render(pose, light, self.render_options, self.rng, people)
 
     def step(self, dt: float, substeps: int = 1) -> None:
         """Moves the car by ``dt`` under the chassis's current command and updates the metrics."""

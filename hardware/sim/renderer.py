@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -13,6 +15,9 @@ from roverbt.common.camera_model import CameraModel
 from roverbt.common.course import CourseMap
 from roverbt.hardware.sim.ground import GroundTexture, paint_ground
 from roverbt.hardware.sim.sprites import prop_sprite
+
+if TYPE_CHECKING:
+    from roverbt.hardware.sim.person import PosedPerson
 
 POLE_WIDTH_M = 0.012
 LIGHT_WIDTH_M = 0.06  # traffic-light housing
@@ -139,8 +144,10 @@ class Renderer:
         light_state: str | None = None,
         options: RenderOptions | None = None,
         rng: np.random.Generator | None = None,
+        people: Sequence[PosedPerson] = (),
     ) -> np.ndarray:
-        """Renders one RGB uint8 frame of shape (height, width, 3) from car ``pose`` (x, y, yaw)."""
+        """Renders one RGB uint8 frame of shape (height, width, 3) from car ``pose`` (x, y, yaw), with ``people``
+        (posed, see :mod:`roverbt.hardware.sim.person`) drawn among the upright props, far to near."""
         cam = self.camera
         frame = np.empty((cam.height, cam.width, 3), np.uint8)
         r0 = self._first_row
@@ -157,7 +164,7 @@ class Renderer:
                 borderMode=cv2.BORDER_CONSTANT,
                 borderValue=self._floor,
             )
-        self._draw_billboards(frame, pose, light_state)
+        self._draw_billboards(frame, pose, light_state, people)
         if options is not None and not options.clean:
             frame = degrade(frame, options, rng or np.random.default_rng(0))
         return frame
@@ -170,7 +177,11 @@ class Renderer:
         px, depth = self.camera.points_to_pixels(np.column_stack([xy, flat[:, 2]]))
         return px.reshape(corners.shape[:-1] + (2,)), depth.reshape(corners.shape[:-1])
 
-    def _draw_billboards(self, frame: np.ndarray, pose: tuple[float, float, float], light_state: str | None) -> None:
+    def _draw_billboards(self, frame: np.ndarray, pose: tuple[float, float, float], light_state: str | None,
+                         people: Sequence[PosedPerson] = ()) -> None:
+        if people:
+            self._draw_with_people(frame, pose, light_state, people)
+            return
         if not self._static:
             return
         px, depth = self._project(self._corners, pose)
@@ -187,6 +198,29 @@ class Renderer:
         boards = self.billboards(light_state)
         for i in sorted(np.flatnonzero(visible), key=lambda j: -depth[j].mean()):
             _paste(frame, boards[i].sprite, px[i])
+
+    def _draw_with_people(self, frame: np.ndarray, pose: tuple[float, float, float], light_state: str | None,
+                          people: Sequence[PosedPerson]) -> None:
+        """Draws the upright props and the people in one order, far to near (a prop by its face's mean depth, a
+        person by its body centre's)."""
+        items: list[tuple[float, int, object]] = []
+        if self._static:
+            px, depth = self._project(self._corners, pose)
+            h, w = frame.shape[:2]
+            visible = ((depth.min(axis=1) > 0.05) & (px[:, :, 0].max(axis=1) >= 0) & (px[:, :, 0].min(axis=1) < w)
+                       & (px[:, :, 1].max(axis=1) >= 0) & (px[:, :, 1].min(axis=1) < h))
+            if visible.any():
+                boards = self.billboards(light_state)
+                items += [(float(depth[i].mean()), 0, (boards[i].sprite, px[i])) for i in np.flatnonzero(visible)]
+        for person in people:
+            d = person.depth(self.camera, pose)
+            if d is not None:
+                items.append((d, 1, person))
+        for _, kind, what in sorted(items, key=lambda item: -item[0]):
+            if kind == 0:
+                _paste(frame, *what)
+            else:
+                what.draw(frame, self.camera, pose)
 
     def prop_face(self, prop: dict) -> Billboard | None:
         """The face of an upright prop (a sign's plate, the light's housing) as a billboard; None for others."""
