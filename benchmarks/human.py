@@ -74,7 +74,7 @@ def main() -> int:
             ok &= median <= args.target_pose_ms
         rows.append((name, median, p95, ""))
     hands = get_worker("hands").make(config)
-    harness = TreeHarness("fingertip-drawing")
+    harness = TreeHarness("fingertip-drawing", fingertip_drawing={"camera_servo_s": 0.0})  # camera up at once
     it = iter(frames)
 
     def tick() -> None:

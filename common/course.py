@@ -2,6 +2,11 @@
 
 The simulator builds its world from it; the controller reads from it only the prior it needs (where a
 slot lies from its sign, the obstacles around the slot) and finds everything else by perception and odometry.
+
+A course may also list scripted ``people`` (see ``roverbt/common/courses/people.yaml``). They are kept here as
+raw data, checked only to be a list of mappings: the simulator parses each one when it builds its world
+(:meth:`roverbt.hardware.sim.people.ScriptedPerson.from_dict`, which documents the entries), and reports a bad
+one as a :class:`CourseError` naming the file.
 """
 
 from __future__ import annotations
@@ -112,6 +117,8 @@ class CourseMap:
     light_script: tuple[tuple[float, str], ...] = ()
     branches: tuple[Branch, ...] = ()
     trials: dict[str, Any] = field(default_factory=dict)
+    people: tuple[dict[str, Any], ...] = ()  # scripted people, raw (parsed by the simulator)
+    source: str = ""  # the file it was loaded from (for messages)
 
     def light_state(self, t: float) -> str:
         """The traffic light's state at sim time ``t``: the script's latest entry, else the timed cycle
@@ -220,7 +227,7 @@ def default_course_path() -> Path:
 
 
 def builtin_course_path(name: str) -> Path:
-    """The file of a course shipped with roverbt (``default``, ``self-driving``)."""
+    """The file of a course shipped with roverbt (``default``, ``self-driving``, ``people``)."""
     return Path(str(resources.files("roverbt.common") / "courses" / f"{name}.yaml"))
 
 
@@ -266,7 +273,8 @@ def load_course(path: str | Path | None = None) -> CourseMap:
     """Loads a world description.
 
     Args:
-        path: a YAML file, the name of a built-in course (``default``, ``self-driving``), or None for the default.
+        path: a YAML file, the name of a built-in course (``default``, ``self-driving``, ``people``), or None for
+            the default.
 
     Raises:
         CourseError: unreadable file or a missing / malformed entry.
@@ -296,6 +304,9 @@ def load_course(path: str | Path | None = None) -> CourseMap:
             if prop["type"] == "sign" and prop.get("kind") not in SIGN_KINDS:
                 raise CourseError(f"world file {path}: sign kind {prop.get('kind')!r} is not one of {SIGN_KINDS}")
             prop["s"] = float(prop["s"]) % track.length
+        people = data.get("people") or []
+        if not isinstance(people, list) or not all(isinstance(p, dict) for p in people):
+            raise CourseError(f"world file {path}: people must be a list of people, each a mapping with a path")
         start = data.get("start") or {}
         branches = tuple(_branch(track, b, f"world file {path}") for b in data.get("branches") or [])
         return CourseMap(
@@ -320,6 +331,8 @@ def load_course(path: str | Path | None = None) -> CourseMap:
             if (data.get("traffic_light") or {}).get("script") else (),
             branches=branches,
             trials=dict(data.get("trials") or {}),
+            people=tuple(dict(p) for p in people),
+            source=str(path),
         )
     except CourseError:
         raise

@@ -17,8 +17,6 @@ from roverbt.modes import ModeSpec
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog
 
-STALL_S = 3.0  # a run ends early once the car has stood still this long (the tree gave up)
-
 
 @dataclass(frozen=True)
 class StopAfter:
@@ -40,15 +38,15 @@ class LockstepRunner:
         start: the car's start pose in the world (default: the course's start, jittered by the seed).
         world: the course (default: the configured course map).
         options: the mode's extra run options by dest.
-        stall_s: the run ends once the car has stood still this long (None: never; a mode that waits, at a red
-            light say, gives a longer one).
+        stall_s: the run ends once the car has stood still this long (None: never; default: the mode's; a trial
+            runner whose car waits, at a red light say, gives a longer one).
     """
 
     def __init__(self, mode: ModeSpec, config: Config, chassis: str = "mecanum", seed: int = 0,
                  start: tuple[float, float, float] | None = None, world: CourseMap | None = None,
-                 options: dict[str, Any] | None = None, stall_s: float | None = STALL_S) -> None:
+                 options: dict[str, Any] | None = None, stall_s: float | None | str = "mode") -> None:
         self.config = config
-        self.stall_s = stall_s
+        self.stall_s = mode.stall_s if stall_s == "mode" else stall_s
         self.mode = mode
         self.seed = seed
         sim = config.sim

@@ -128,6 +128,9 @@ class TrialReport:
     text: str
 
 
+DEFAULT_STALL_S = 3.0  # a lockstep run ends early once the car has stood still this long (the tree gave up)
+
+
 @dataclass(frozen=True)
 class ModeSpec:
     """A mode.
@@ -146,6 +149,8 @@ class ModeSpec:
             for, so the tree never imports the simulator tools; None when the mode has none.
         world: the course it runs on when the configuration names none (``course.map`` unset): a built-in
             course's name or a file; None for the default course.
+        stall_s: a lockstep run ends once the car has stood still this long (the tree gave up); None for a mode
+            whose robot stands still by design, which runs until its limit.
     """
 
     name: str
@@ -157,6 +162,7 @@ class ModeSpec:
     options: tuple[RunOption, ...] = ()
     trials: str | None = None
     world: str | None = None
+    stall_s: float | None = DEFAULT_STALL_S
 
     def __post_init__(self) -> None:
         unknown = [d for d in self.devices if d not in DEVICE_NAMES]

@@ -1,4 +1,5 @@
-"""Fingertip drawing's tree fed a scripted stream of hand landmarks (TreeHarness), and its --save file."""
+"""Fingertip drawing's tree fed a scripted stream of hand landmarks (TreeHarness), its --save file, and the camera
+it raises first."""
 
 from __future__ import annotations
 
@@ -6,16 +7,27 @@ import math
 
 import cv2
 import numpy as np
+import py_trees
 import pytest
+from py_trees.common import Status
 
 from roverbt.actions.drawing import keys as drawing_keys
+from roverbt.actions.drawing.config import FingertipDrawingConfig
+from roverbt.actions.servos import MoveServos
 from roverbt.common import keys
+from roverbt.common.clock import SimClock
+from roverbt.config import Config
+from roverbt.hardware.none import RecordingChassis
+from roverbt.hardware.robot import Robot
+from roverbt.hardware.sim.devices import ServoMove, SimServos
+from roverbt.modes import BuildContext, get_mode
 from roverbt.perception.hand_gesture import classify_gesture
 from roverbt.perception.human.results import Hand, Hands
 from roverbt.testing import TreeHarness
 from tests.test_hand_gesture import RULE_HANDS, make_hand
 
 FRAME = (640, 480)
+RAISE_TICKS = math.ceil(FingertipDrawingConfig().camera_servo_s * 30 - 1e-9)  # the tree raises the camera first
 
 
 def _hand(gesture: str, tip: tuple[float, float]) -> Hands:
@@ -51,8 +63,15 @@ def _circle(n: int, centre=(320.0, 240.0), radius=80.0) -> list[tuple[float, flo
             for i in range(n)]
 
 
+def _harness(**kwargs) -> TreeHarness:
+    """The mode's tree (the harness's robot has servos), ticked through its first step: raising the camera."""
+    h = TreeHarness("fingertip-drawing", **kwargs)
+    h.tick(RAISE_TICKS)
+    return h
+
+
 def _run(frames) -> TreeHarness:
-    h = TreeHarness("fingertip-drawing")
+    h = _harness()
     h.tick(len(frames), before=Script(frames))
     return h
 
@@ -105,7 +124,7 @@ def test_five_clears_and_stops_and_no_hand_changes_nothing():
 def test_save_writes_the_drawing(tmp_path):
     out = tmp_path / "drawing.png"
     stroke = [(100.0 + 5 * i, 200.0) for i in range(80)]
-    h = TreeHarness("fingertip-drawing", run_options={"save": str(out)})
+    h = _harness(run_options={"save": str(out)})
     h.tick(86, before=Script([("one", stroke[0])] * 6 + [("one", p) for p in stroke]))
     h.shutdown()
     image = cv2.imread(str(out))
@@ -120,3 +139,47 @@ def test_save_to_a_missing_folder_is_refused(tmp_path):
 
     with pytest.raises(ModeOptionError, match="no folder"):
         TreeHarness("fingertip-drawing", run_options={"save": str(tmp_path / "no" / "x.png")})
+
+
+def test_the_camera_is_raised_first_and_the_tracing_starts_once_the_move_has_had_its_time():
+    h = TreeHarness("fingertip-drawing")
+    h.tick(RAISE_TICKS, before=Script([("one", (100.0, 100.0))] * RAISE_TICKS))
+    assert h.servos.moves == [ServoMove(0.0, {4: 412}, 0.5)]  # the person-viewing posture, sent once
+    assert h.tip == "Raise the camera" and h.status == Status.RUNNING
+    client = py_trees.blackboard.Client(name="test-reader")
+    client.register_key(key=drawing_keys.TRAIL.path, access=py_trees.common.Access.READ)
+    assert not client.exists(drawing_keys.TRAIL.path)  # nothing traced yet
+    h.tick(30, before=Script([("one", (100.0, 100.0))] * 30))
+    assert h.tip == "Stay still" and _trail().state == "drawing"
+    assert len(h.servos.moves) == 1 and h.last_command == (0.0, 0.0, 0.0)
+
+
+def test_without_servos_the_tree_traces_at_once():
+    clock = SimClock()
+    mode = get_mode("fingertip-drawing")
+    ctx = BuildContext(Robot(RecordingChassis(clock.now)), mode.configured(Config()), clock)
+    root = mode.build(ctx)
+    assert [c.name for c in root.children] == ["Trace the fingertip", "Stay still"]
+
+
+def test_move_servos_moves_once_and_an_interrupted_move_is_sent_again():
+    clock = SimClock()
+    servos = SimServos(clock.now)
+    robot = Robot(RecordingChassis(clock.now), servos=servos)
+    move = MoveServos(robot, clock, {4: 412}, 0.5)
+    move.tick_once()
+    assert move.status == Status.RUNNING and robot.owners["servos"] is move
+    move.stop(Status.INVALID)  # preempted half-way: it gives the servos up
+    assert robot.owners["servos"] is None
+    clock.advance(0.2)
+    move.tick_once()
+    assert [m.t for m in servos.moves] == [0.0, pytest.approx(0.2)]
+    clock.advance(0.49)
+    move.tick_once()
+    assert move.status == Status.RUNNING
+    clock.advance(0.01)
+    move.tick_once()
+    assert move.status == Status.SUCCESS
+    clock.advance(1.0)
+    move.tick_once()
+    assert move.status == Status.SUCCESS and len(servos.moves) == 2

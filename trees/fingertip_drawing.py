@@ -2,6 +2,11 @@
 
 "one" held starts a drawing, the fingertip traces it, "two" lifts the pen, "five" clears it (see
 :mod:`roverbt.actions.drawing.trail`). ``--save FILE`` writes the drawing when the run ends.
+
+A robot with servos first raises its camera (``fingertip_drawing.camera_servo_position``, the posture that shows a
+standing person) and starts tracing once the move has had its time; without servos (``--camera``: backend
+``none``) the tree starts tracing at once. In the simulator the mode runs on the ``people`` course, where a
+scripted person draws in the air with an open hand.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import py_trees
 from roverbt.actions.chassis import StopChassis
 from roverbt.actions.drawing.config import FingertipDrawingConfig
 from roverbt.actions.drawing.trail import TraceFingertip, Trail, draw_trail
+from roverbt.actions.servos import MoveServos
 from roverbt.modes import BuildContext, ModeOptionError, ModeSpec, RunOption
 
 
@@ -40,8 +46,11 @@ def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
     save = ctx.options.get("save")
     if save:
         ctx.services.get("drawing-file", lambda: DrawingFile(save, tracer, config.line_px))
-    return py_trees.composites.Sequence("Fingertip drawing", memory=False, children=[
-        tracer, StopChassis(ctx.robot, "Stay still")])
+    children: list[py_trees.behaviour.Behaviour] = [tracer, StopChassis(ctx.robot, "Stay still")]
+    if ctx.robot.servos is not None:
+        children.insert(0, MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.camera_servo_position},
+                                      config.camera_servo_s, "Raise the camera"))
+    return py_trees.composites.Sequence("Fingertip drawing", memory=False, children=children)
 
 
 MODE = ModeSpec(
@@ -51,5 +60,7 @@ MODE = ModeSpec(
     config=FingertipDrawingConfig,
     workers=("hands",),
     devices=("chassis", "camera"),
+    stall_s=None,  # the robot stands still by design: a run lasts until its limit
     options=(RunOption("--save", "write the drawing to FILE (PNG) when the run ends", metavar="FILE"),),
+    world="people",
 )

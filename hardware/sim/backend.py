@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from roverbt.common.camera_model import CameraModel
-from roverbt.common.course import CourseMap, light_at, light_script
+from roverbt.common.course import CourseError, CourseMap, light_at, light_script
 from roverbt.common.geometry import Rect, footprint, overlap
 from roverbt.hardware.backends import BackendError, BackendRequest, BackendSpec, OpenBackend
 from roverbt.hardware.sim.devices import (
@@ -26,7 +26,7 @@ from roverbt.hardware.sim.devices import (
 )
 from roverbt.hardware.sim.kinematics import MotionLimits, Vehicle
 from roverbt.hardware.sim.metrics import LaneMetrics
-from roverbt.hardware.sim.people import ScriptedPerson
+from roverbt.hardware.sim.people import PeopleScriptError, ScriptedPerson
 from roverbt.hardware.sim.person import PosedPerson
 from roverbt.hardware.sim.renderer import Renderer, RenderOptions
 
@@ -71,8 +71,12 @@ class SimCar:
     them. Bus servo 4 tilts the camera: ``camera`` is the camera model at the servo's current tilt, and frames
     are rendered with it (renderers per 0.1 degree of tilt share one painted ground).
 
-    ``people`` are scripted people (:class:`~roverbt.hardware.sim.people.ScriptedPerson`, added with
-    :meth:`add_person`) walking and posing on the car's sim time; frames draw them among the upright props.
+    ``people`` are scripted people (:class:`~roverbt.hardware.sim.people.ScriptedPerson`: the world's own, listed
+    under ``people:`` in its course file, and any added with :meth:`add_person`) walking and posing on the car's
+    sim time; frames draw them among the upright props.
+
+    Raises:
+        CourseError: a person of the world's that cannot be used (the message names the course file).
     """
 
     def __init__(self, world: CourseMap, kind: str, camera: CameraModel, seed: int = 0,
@@ -115,6 +119,14 @@ class SimCar:
         self.servos = SimServos(lambda: self.time)
         self.battery = SimBattery(lambda: self.time, lambda: self.distance_m, lambda: self.vehicle.speed)
         self.imu = SimImu()
+        where = f"world file {world.source}" if world.source else f"world {world.name!r}"
+        for i, data in enumerate(world.people):
+            who = f"{where}: person {i}"
+            try:
+                self.people.append(ScriptedPerson.from_dict(data, who))
+            except PeopleScriptError as exc:
+                message = str(exc)
+                raise CourseError(message if message.startswith(who) else f"{who}: {message}") from None
 
     def devices(self) -> dict[str, object]:
         """The devices this backend offers by their protocol names (the camera is :class:`SimCamera` over the car

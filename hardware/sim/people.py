@@ -1,6 +1,8 @@
 """Scripted people for the simulator: a person walking a timed path in the world and changing posture on cue.
 
-A script is plain data, so it can live in a YAML file or a test::
+A script is plain data, so it can live in a YAML file or a test; a course file may list its own people the same
+way (its ``people:`` entry, e.g. ``roverbt/common/courses/people.yaml``), which
+:class:`~roverbt.hardware.sim.backend.SimCar` adds when it builds the world::
 
     people:
       - height: 1.7                       # m; optional, as are the colours (RGB 0..255)
