@@ -79,6 +79,11 @@ class LaneMetrics:
             self.distance_m += math.hypot(car.x - self._last_xy[0], car.y - self._last_xy[1])
         self._last_xy = (car.x, car.y)
 
+    @property
+    def off_road(self) -> bool:
+        """Whether a wheel is off the road now (since the last update)."""
+        return self._departed
+
     def took_branch(self, name: str) -> bool:
         """Whether the car drove in branch ``name``'s lane along its middle (where it shares no lane with the loop)."""
         return name in self.branches_taken

@@ -37,6 +37,7 @@ from roverbt.trees.parking.trials import (
 
 TRIAL_LIMIT_S = 240.0
 STALL_S = 20.0  # longer than any red phase: a car that stands this long has given up
+OFF_ROAD_S = 5.0  # a car with a wheel off the road this long, before any parking, has left the course
 JUNCTION_SIGNS = (("right", 0.5), ("go", 0.35), (None, 0.15))
 RED_STOP_RANGE_M = 0.5  # a standstill on red with the bumper at most this far before the line is a red stop
 STOP_SETTLE_S = 0.3  # ... once it has lasted this long
@@ -193,10 +194,18 @@ def run_trial(config: Config, chassis: str, world: CourseMap, setup: TrialSetup,
     for key in (parking_keys.PARKING_RESULT, parking_keys.PARKING_SLOT):
         reader.register_key(key=key.path, access=py_trees.common.Access.READ)
     referee = _Referee(trial_world, geometry(chassis).length_m / 2)
-    state: dict[str, Any] = {"result": None, "done_at": None, "t": None, "departures": None}
+    state: dict[str, Any] = {"result": None, "done_at": None, "t": None, "departures": None, "off_since": None}
 
     def watch(r: LockstepRunner) -> None:
         referee.update(r)
+        if r.car.metrics.off_road and state["departures"] is None:
+            state["off_since"] = r.clock.now() if state["off_since"] is None else state["off_since"]
+            if r.clock.now() - state["off_since"] >= OFF_ROAD_S:
+                state["result"] = "failed: left the road"
+                r.finished = True
+                return
+        else:
+            state["off_since"] = None
         if state["departures"] is None and reader.exists(parking_keys.PARKING_SLOT.path):
             state["departures"] = r.car.metrics.departures  # the manoeuvre starts: its bounds are parking's own
         if state["result"] is None and reader.exists(parking_keys.PARKING_RESULT.path):
