@@ -19,6 +19,7 @@ from py_trees.common import Access, Status
 from roverbt.actions.driving import keys as driving_keys
 from roverbt.actions.driving.config import SelfDrivingConfig
 from roverbt.actions.lane_following import FollowLane, LaneKeepingConfig, LineChoice
+from roverbt.actions.odometry import OdometryHistory
 from roverbt.common import keys
 from roverbt.common.clock import Clock
 from roverbt.common.course import CrosswalkPrior
@@ -74,7 +75,7 @@ class TrackCrosswalk(py_trees.behaviour.Behaviour):
             self.bb.register_key(key=key.path, access=Access.READ)
         self.bb.register_key(key=driving_keys.CROSSWALK.path, access=Access.WRITE)
         self._points: list[tuple[float, float]] = []
-        self._odometry: list[tuple[float, Pose]] = []
+        self._odometry = OdometryHistory(31)
         self._last_stamp: float | None = None
 
     def update(self) -> Status:
@@ -83,8 +84,7 @@ class TrackCrosswalk(py_trees.behaviour.Behaviour):
             self.bb.set(driving_keys.CROSSWALK.path, Stamped(None, 0.0), overwrite=True)
             self.feedback_message = "no odometry"
             return Status.SUCCESS
-        if not self._odometry or odom.stamp > self._odometry[-1][0]:
-            self._odometry = [*self._odometry[-30:], (odom.stamp, odom.value)]
+        self._odometry.add(odom.stamp, odom.value)
         objects = keys.read(self.bb, keys.OBJECTS)
         if objects is not None and objects.stamp != self._last_stamp:
             self._last_stamp = objects.stamp
@@ -102,7 +102,7 @@ class TrackCrosswalk(py_trees.behaviour.Behaviour):
         if not seen:
             return
         nearest = min(seen, key=lambda d: d.ground[0])
-        at, pose = min(self._odometry, key=lambda item: abs(item[0] - stamp))
+        _, pose = self._odometry.nearest(stamp)
         x, y, _ = compose(pose, (nearest.ground[0], nearest.ground[1], 0.0))
         if self._points:
             mx, my = np.median(np.array(self._points), axis=0)

@@ -13,12 +13,13 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+from roverbt.actions.odometry import OdometryHistory
 from roverbt.actions.parking import keys as parking_keys
 from roverbt.actions.parking.config import ParkingConfig
 from roverbt.common import keys
 from roverbt.common.clock import Clock
 from roverbt.common.course import SlotPrior
-from roverbt.common.geometry import Pose, compose
+from roverbt.common.geometry import compose
 from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
 
@@ -40,21 +41,21 @@ class LocateParkSign(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=parking_keys.PARKING_SIGN.path, access=Access.WRITE)
         self._points: list[tuple[float, float]] = []
         self._last_stamp: float | None = None
-        self._odometry: list[tuple[float, Pose]] = []
+        self._odometry = OdometryHistory(61)
 
     def initialise(self) -> None:
         self._points = []
         self._last_stamp = None
-        self._odometry: list[tuple[float, Pose]] = []
+        self._odometry = OdometryHistory(61)
 
     def update(self) -> Status:
         sighting, odom = keys.read(self.bb, keys.PARK_SIGN), keys.read(self.bb, keys.ODOMETRY)
-        if odom is not None and (not self._odometry or odom.stamp > self._odometry[-1][0]):
-            self._odometry = [*self._odometry[-60:], (odom.stamp, odom.value)]
+        if odom is not None:
+            self._odometry.add(odom.stamp, odom.value)
         if sighting is not None and sighting.value is not None and sighting.stamp != self._last_stamp \
-                and self._odometry:
+                and self._odometry.poses:
             # Place the sighting by the odometry pose nearest to the frame's time (the same tick in lockstep).
-            stamp, pose = min(self._odometry, key=lambda item: abs(item[0] - sighting.stamp))
+            stamp, pose = self._odometry.nearest(sighting.stamp)
             if abs(stamp - sighting.stamp) <= MAX_ODOMETRY_LAG_S:
                 self._last_stamp = sighting.stamp
                 x, y, _ = compose(pose, (sighting.value.x_m, sighting.value.y_m, 0.0))
