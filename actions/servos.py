@@ -56,3 +56,13 @@ class MoveServos(py_trees.behaviour.Behaviour):
             self.robot.release(self)
             self._since = None
             self.feedback_message = "cancelled"
+
+
+def with_camera_raised(robot: Robot, clock: Clock, servo: int, position: int, duration_s: float,
+                       tree: py_trees.behaviour.Behaviour, name: str) -> py_trees.behaviour.Behaviour:
+    """``tree`` once the camera's tilt servo has been moved to ``position`` (when the robot has servos; without,
+    ``tree`` alone under ``name``)."""
+    children: list[py_trees.behaviour.Behaviour] = [tree]
+    if robot.servos is not None:
+        children.insert(0, MoveServos(robot, clock, {servo: position}, duration_s, "Raise the camera"))
+    return py_trees.composites.Sequence(name, memory=False, children=children)

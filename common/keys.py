@@ -73,6 +73,9 @@ SEGMENTATION = Key("/perception/segmentation", "roverbt.perception.human.results
 OBJECTS_3D = Key("/perception/objects_3d", "roverbt.perception.human.results.Objects3D",
                  "3-D boxes of one class of object (cup, shoe, chair or camera) in the latest frame (MediaPipe "
                  "Objectron)")
+TORSO_COLOUR = Key("/perception/torso_colour", "roverbt.perception.human.body_pose.TorsoColour | None",
+                   "the shirt colour of the person in /perception/pose (RGB): the vendor's 2x2 patch at the torso's "
+                   "centre and the median inside the torso; None when nobody is seen")
 ODOMETRY = Key("/robot/odometry", "tuple[float, float, float]",
                "wheel-odometry pose (x, y, yaw) in the odom frame (where the run started)")
 COMMAND = Key("/robot/command", "tuple[float, float, float]", "the chassis command (vx, vy, wz) last sent")

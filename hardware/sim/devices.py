@@ -12,16 +12,15 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from numbers import Integral
 
+from roverbt.common.camera_tilt import (  # noqa: F401 - the sim's camera posture, re-exported
+    CAMERA_DEG_PER_STEP,
+    CAMERA_DRIVING_POSITION,
+    CAMERA_PITCH_LIMITS_DEG,
+    CAMERA_TILT_SERVO,
+    camera_pitch_deg,
+)
 from roverbt.hardware.protocols import ImuReading
 
-# The camera posture. The vendor's arm holds the camera; bus servo 4 tilts it. In the arm's self-driving
-# posture the camera looks down at the road with servo 4 at 250, which is the configured CameraModel pitch.
-# A bus servo's 1000 steps cover about 240 degrees, and a larger position raises the camera towards level.
-CAMERA_TILT_SERVO = 4
-CAMERA_DRIVING_POSITION = 250
-CAMERA_DEG_PER_STEP = 0.24
-# The pitch is held within what the renderer's model (a camera above a ground plane, not upside down) covers.
-CAMERA_PITCH_LIMITS_DEG = (-60.0, 85.0)
 # The arm's self-driving posture (servo id, position): where the servos start before any move.
 DRIVING_POSTURE: tuple[tuple[int, int], ...] = ((10, 500), (5, 500), (4, 250), (3, 0), (2, 750), (1, 500))
 
@@ -40,13 +39,6 @@ BATTERY_EMPTY_V = 9.0
 BATTERY_SAG_V_PER_M = 0.001  # about 1 V per km driven
 BATTERY_SAG_V_PER_S = 0.0002  # about 0.7 V per hour switched on
 BATTERY_LOAD_V_PER_M_S = 0.25  # about 0.15 V at 0.6 m/s
-
-
-def camera_pitch_deg(tilt_position: float, driving_pitch_deg: float) -> float:
-    """The camera's pitch (degrees down from level) with the tilt servo at ``tilt_position``."""
-    pitch = driving_pitch_deg - (tilt_position - CAMERA_DRIVING_POSITION) * CAMERA_DEG_PER_STEP
-    lo, hi = CAMERA_PITCH_LIMITS_DEG
-    return min(hi, max(lo, pitch))
 
 
 def _whole(value: object) -> bool:

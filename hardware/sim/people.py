@@ -39,10 +39,9 @@ from typing import Any
 import yaml
 
 from roverbt.common.camera_model import CameraModel
-from roverbt.hardware.sim.devices import camera_pitch_deg
+from roverbt.common.camera_tilt import PERSON_VIEW_POSITION, camera_pitch_deg
 from roverbt.hardware.sim.person import POSES, JointAngles, Person, PosedPerson, pose_angles, walk_cycle
 
-PERSON_VIEW_POSITION = 412
 PERSON_VIEW_PITCH_DEG = camera_pitch_deg(PERSON_VIEW_POSITION, CameraModel().pitch_deg)  # -13.88 from 25 down
 DEFAULT_TRANSITION_S = 0.5
 STRIDE_PER_HEIGHT = 0.83  # two steps of a normal walk, as a share of the height

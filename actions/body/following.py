@@ -1,0 +1,182 @@
+"""Person following on the pose: keep a set distance from the person, facing them; stop when they are lost or
+too close.
+
+Each new pose frame gives the person's distance (:class:`roverbt.perception.body.distance.PersonDistance`: where
+the feet meet the floor, else the torso's size) and bearing. ``ours`` (see
+:class:`~roverbt.actions.body.config.PersonFollowingConfig`) filters the distance (an alpha-beta filter, which
+also estimates how fast it changes), drives at the person's own speed plus a share of the distance error, limited
+in speed and acceleration, and turns towards the bearing; ``vendor`` is the vendor's law on the same distance.
+Without a person for ``lost_s`` the car stops; nearer than ``safety_m`` it never drives towards the person.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import py_trees
+from py_trees.common import Access, Status
+
+from roverbt.actions.body import keys as body_keys
+from roverbt.actions.body.config import PersonFollowingConfig
+from roverbt.actions.body.pose_frames import NewFrames
+from roverbt.common import keys
+from roverbt.common.camera_model import CameraModel
+from roverbt.common.clock import Clock
+from roverbt.common.stamped import Stamped
+from roverbt.hardware.robot import Robot
+from roverbt.perception.body.distance import PersonDistance, bearing_rad
+from roverbt.perception.human.results import PoseLandmarks
+
+ALPHA, BETA = 0.5, 0.2  # the distance filter's gains (per frame)
+VENDOR_CENTRE_PX = 30.0  # the vendor turns only when the body is more than this off the image's centre
+VENDOR_WZ_PER_PX = 0.002
+VENDOR_MAX_WZ = 0.8
+VENDOR_CLAMP_M = (0.6, 6.0)
+
+
+@dataclass(frozen=True)
+class FollowState:
+    """Person following's state.
+
+    Attributes:
+        status: ``waiting`` (no person yet), ``following``, ``too close`` or ``lost``.
+        distance_m: the filtered horizontal distance from the camera to the person (None: not known).
+        closing_m_s: how fast that distance shrinks (the filter's estimate), m/s.
+        bearing_rad: the person's bearing, positive to the left (None: not known).
+        command: the (vx, vy, wz) sent this tick.
+    """
+
+    status: str = "waiting"
+    distance_m: float | None = None
+    closing_m_s: float = 0.0
+    bearing_rad: float | None = None
+    command: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def summary(self) -> dict[str, object]:
+        return {"status": self.status, "distance_m": None if self.distance_m is None else round(self.distance_m, 3),
+                "bearing_deg": None if self.bearing_rad is None else round(math.degrees(self.bearing_rad), 1),
+                "command": [round(c, 3) for c in self.command]}
+
+
+class DistanceFilter:
+    """An alpha-beta filter on the person's distance: the distance and its rate of change."""
+
+    def __init__(self) -> None:
+        self.distance: float | None = None
+        self.rate = 0.0
+        self._t = 0.0
+
+    def update(self, measured: float, t: float) -> None:
+        if self.distance is None:
+            self.distance, self.rate, self._t = measured, 0.0, t
+            return
+        dt = max(1e-3, t - self._t)
+        predicted = self.distance + self.rate * dt
+        residual = measured - predicted
+        self.distance = predicted + ALPHA * residual
+        self.rate += BETA * residual / dt
+        self._t = t
+
+    def reset(self) -> None:
+        self.distance, self.rate = None, 0.0
+
+
+class FollowPerson(py_trees.behaviour.Behaviour):
+    """Follows the person in ``/perception/pose``; RUNNING always, writes ``/body/follow`` every tick. Preempted,
+    it stops the car.
+
+    Args:
+        robot: the robot.
+        clock: the run's clock.
+        config: the mode's settings.
+        camera: the camera model at the mode's camera tilt.
+    """
+
+    def __init__(self, robot: Robot, clock: Clock, config: PersonFollowingConfig, camera: CameraModel,
+                 name: str = "Follow the person") -> None:
+        super().__init__(name)
+        self.robot, self.clock, self.config, self.camera = robot, clock, config, camera
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE.path, access=Access.READ)
+        self.bb.register_key(key=body_keys.FOLLOW.path, access=Access.WRITE)
+        self.frames = NewFrames(self.bb, keys.POSE)
+        self.ranger = PersonDistance()
+        self.filter = DistanceFilter()
+        self.state = FollowState()
+        self._seen_at: float | None = None
+        self._bearing: float | None = None
+        self._centre_offset_px = 0.0
+        self._v = 0.0
+        self._t: float | None = None
+
+    def update(self) -> Status:
+        now = self.clock.now()
+        dt = 0.0 if self._t is None else now - self._t
+        self._t = now
+        obs = self.frames.next()
+        if obs is not None and obs.value is not None:
+            self._observe(obs.value, obs.stamp)
+        c = self.config
+        if self._seen_at is None or now - self._seen_at > c.lost_s or self.filter.distance is None:
+            status = "waiting" if self._seen_at is None else "lost"
+            self._v = 0.0
+            self.filter.reset()
+            self.robot.stop(self)
+            self._publish(status, (0.0, 0.0, 0.0), obs)
+            return Status.RUNNING
+        d = self.filter.distance
+        vx, wz = self._vendor(d) if c.rule == "vendor" else self._ours(d, dt)
+        too_close = d < c.safety_m
+        if too_close:
+            vx = min(vx, 0.0) if c.back_off or c.rule == "vendor" else 0.0
+        self._v = vx
+        command = (vx, 0.0, wz)
+        self.robot.drive(self, *command)
+        self._publish("too close" if too_close else "following", command, obs)
+        return Status.RUNNING
+
+    def _observe(self, pose: PoseLandmarks, stamp: float) -> None:
+        forward = self.ranger.update(pose, self.camera)
+        self._bearing = bearing_rad(pose, self.camera)
+        self._centre_offset_px = self.camera.cx - float(pose.points_px[[11, 12, 23, 24], 0].mean())
+        if forward is None or not math.isfinite(forward):
+            return
+        distance = (forward - self.camera.mount_x_m) / max(0.2, math.cos(self._bearing))
+        if self.config.rule == "vendor":
+            distance = min(VENDOR_CLAMP_M[1], max(VENDOR_CLAMP_M[0], distance))
+        self.filter.update(distance, stamp)
+        self._seen_at = stamp
+
+    def _ours(self, d: float, dt: float) -> tuple[float, float]:
+        c = self.config
+        # The person's own speed away from the car: the distance's rate plus the car's own forward speed.
+        person = self.filter.rate + self.robot.last_command[0]
+        target = person + c.kp_distance * (d - c.set_point_m)
+        target = max(-c.max_speed_m_s, min(c.max_speed_m_s, target))
+        step = c.max_accel_m_s2 * dt
+        vx = self._v + max(-step, min(step, target - self._v))
+        bearing = self._bearing or 0.0
+        wz = max(-c.max_turn_rad_s, min(c.max_turn_rad_s, c.kp_bearing * bearing))
+        if self.robot.kind == "ackermann" and vx < 0:
+            wz = -wz  # backing up, the steering turns the nose the other way
+        return vx, wz
+
+    def _vendor(self, d: float) -> tuple[float, float]:
+        c = self.config
+        error = d - c.set_point_m
+        vx = 0.0 if abs(error) < c.vendor_dead_band_m else max(-c.vendor_max_m_s, min(c.vendor_max_m_s,
+                                                                                       0.1 * error * 100.0))
+        off = self._centre_offset_px
+        wz = 0.0 if abs(off) <= VENDOR_CENTRE_PX else max(-VENDOR_MAX_WZ, min(VENDOR_MAX_WZ, VENDOR_WZ_PER_PX * off))
+        return vx, wz
+
+    def _publish(self, status: str, command: tuple[float, float, float], obs: Stamped | None) -> None:
+        self.state = FollowState(status, self.filter.distance, -self.filter.rate, self._bearing, command)
+        self.bb.set(body_keys.FOLLOW.path, Stamped(self.state, self.clock.now()), overwrite=True)
+        d = self.state.distance_m
+        self.feedback_message = f"{status}" + ("" if d is None else f" at {d:.2f} m")
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            self.robot.release(self)
