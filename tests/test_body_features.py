@@ -25,7 +25,13 @@ from roverbt.perception.body.clothing import (
     vendor_colour_match,
     vendor_torso_colour,
 )
-from roverbt.perception.body.distance import FOOT_HEIGHTS_M, PersonDistance, bearing_rad, feet_distance_m
+from roverbt.perception.body.distance import (
+    FEET_CUT_OFF_PX,
+    FOOT_HEIGHTS_M,
+    PersonDistance,
+    bearing_rad,
+    feet_distance_m,
+)
 from roverbt.perception.body.fall import (
     VENDOR_FALL_MARGIN_PX,
     body_axis_deg,
@@ -492,7 +498,7 @@ def test_ours_fallen_with_the_body_cut_off_by_the_frame_uses_the_axis_alone():
 
 # --- distance -------------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("distance", [1.5, 2.0, 2.5])
+@pytest.mark.parametrize("distance", [1.7, 2.0, 2.5])
 @pytest.mark.parametrize("lateral", [0.0, 0.5])
 def test_feet_distance_of_a_standing_person(distance, lateral):
     pose = pose_of(standing_joints(distance, lateral))
@@ -516,11 +522,11 @@ def test_feet_distance_is_none_without_usable_feet():
     def ankle_row(x: float) -> float:
         return float(CAMERA.points_to_pixels(standing_joints(x, 0.0)[lm.LEFT_ANKLE])[0][0, 1])
 
-    # An ankle within 4 px of the frame's bottom may be cut off: walk the person in until it gets there.
-    near = 2.0
-    while ankle_row(near) < CAMERA.height - 3.0:
+    # An ankle within FEET_CUT_OFF_PX of the frame's bottom is not trusted: walk the person in until it gets there.
+    near = 2.5
+    while ankle_row(near) < CAMERA.height - FEET_CUT_OFF_PX + 1.0:
         near -= 0.005
-    assert ankle_row(near) > CAMERA.height - 4.0
+    assert ankle_row(near) > CAMERA.height - FEET_CUT_OFF_PX
     vis = np.zeros(33)
     vis[lm.LEFT_ANKLE] = 1.0
     assert feet_distance_m(pose_of(standing_joints(near, 0.0), visibility=vis), CAMERA) is None

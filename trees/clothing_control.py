@@ -42,7 +42,7 @@ def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
         "Beep on calibration", BeepOnEach(ctx.robot, calibrations, config.calibrate_hz, config.calibrate_s,
                                           "Beep on calibration"))
     tree = py_trees.composites.Sequence("Judge and respond", memory=False, children=[
-        JudgeClothing(config), beep, create_posture_response_subtree(ctx.robot, ctx.clock, config)])
+        JudgeClothing(config, ctx.clock), beep, create_posture_response_subtree(ctx.robot, ctx.clock, config)])
     return with_camera_raised(ctx.robot, ctx.clock, config.camera_servo, config.camera_servo_position,
                               config.camera_servo_s, tree, "Clothing control")
 

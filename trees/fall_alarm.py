@@ -40,7 +40,7 @@ from roverbt.modes import BuildContext, ModeSpec, RunOption
 def create_fall_alarm_subtree(robot: Robot, clock: Clock, config: FallAlarmConfig,
                               camera: CameraModel) -> py_trees.behaviour.Behaviour:
     """Judging falls and responding: the alarm first, then the re-arm beep, else standing still."""
-    judge = JudgeFalls(config, camera)
+    judge = JudgeFalls(config, camera, clock)
     reader = py_trees.blackboard.Client(name="Fall alarm re-arms")
     reader.register_key(key=body_keys.FALL.path, access=py_trees.common.Access.READ)
 

@@ -56,7 +56,7 @@ def create_posture_response_subtree(robot: Robot, clock: Clock, config: PostureC
 def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
     config: PostureControlConfig = ctx.config.posture_control
     judge_and_respond = py_trees.composites.Sequence("Judge and respond", memory=False, children=[
-        JudgePostures(config), create_posture_response_subtree(ctx.robot, ctx.clock, config)])
+        JudgePostures(config, ctx.clock), create_posture_response_subtree(ctx.robot, ctx.clock, config)])
     return with_camera_raised(ctx.robot, ctx.clock, config.camera_servo, config.camera_servo_position,
                               config.camera_servo_s, judge_and_respond, "Posture control")
 

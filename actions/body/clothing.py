@@ -23,6 +23,7 @@ from roverbt.actions.body.config import ClothingControlConfig
 from roverbt.actions.body.pose_frames import NewFrames
 from roverbt.actions.body.posture import PostureLatch, limbs_raised, moves_done
 from roverbt.common import keys
+from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
 from roverbt.perception.body.akimbo import akimbo, vendor_akimbo
 from roverbt.perception.body.clothing import colour_distance, vendor_colour_match
@@ -72,7 +73,7 @@ class JudgeClothing(py_trees.behaviour.Behaviour):
     """Calibrates and filters by the shirt's colour, feeds the calibrated person's frames to the posture rules;
     writes ``/body/clothing`` and ``/body/posture`` every tick; always SUCCESS (it moves nothing)."""
 
-    def __init__(self, config: ClothingControlConfig, name: str = "Judge clothes and postures") -> None:
+    def __init__(self, config: ClothingControlConfig, clock: Clock, name: str = "Judge clothes and postures") -> None:
         super().__init__(name)
         self.config = config
         self.bb = self.attach_blackboard_client(name=name)
@@ -80,7 +81,7 @@ class JudgeClothing(py_trees.behaviour.Behaviour):
             self.bb.register_key(key=key.path, access=Access.READ)
         for key in (body_keys.CLOTHING, body_keys.POSTURE):
             self.bb.register_key(key=key.path, access=Access.WRITE)
-        self.frames = NewFrames(self.bb, keys.POSE)
+        self.frames = NewFrames(self.bb, keys.POSE, clock)
         self.latch = PostureLatch(config)
         self.watch = ClothingWatch(config.rule)
         self._samples: deque[np.ndarray] = deque(maxlen=config.colour_samples)

@@ -105,9 +105,10 @@ class PostureControlConfig:
     """Posture control (the vendor course's posture control lesson): a raised limb moves the car.
 
     Attributes:
-        rule: ``vendor``: the limbs as the pose model names them. ``ours``: the same ratios, with the model's
-            left/right swaps undone first (the person faces the car, so their left side lies to the image's
-            right; a swapped frame would move the car the wrong way).
+        rule: ``vendor``: the vendor's distance ratios, the limbs as the pose model names them. ``ours``: the
+            model's left/right swaps undone first (the person faces the car, so their left side lies to the
+            image's right; a swapped frame would move the car the wrong way), the arms by the vendor's ratio, a leg
+            raised when its foot is off the floor (the vendor's leg ratio misses knees raised towards the camera).
         block_frames: pose frames are judged in non-overlapping blocks of this many; a limb fires when it is
             raised in at least ``raised_frames`` of a block (priority: left arm, right arm, left leg, right leg;
             left and right as MediaPipe names them, the person's own).

@@ -68,16 +68,17 @@ class JudgeFalls(py_trees.behaviour.Behaviour):
     Args:
         config: the mode's settings.
         camera: the camera model at the mode's camera tilt (our rule reads the hips' height from it).
+        clock: the run's clock.
     """
 
-    def __init__(self, config: FallAlarmConfig, camera: CameraModel, name: str = "Judge falls") -> None:
+    def __init__(self, config: FallAlarmConfig, camera: CameraModel, clock: Clock, name: str = "Judge falls") -> None:
         super().__init__(name)
         self.config, self.camera = config, camera
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE.path, access=Access.READ)
         self.bb.register_key(key=body_keys.ALARMS_DONE.path, access=Access.READ)
         self.bb.register_key(key=body_keys.FALL.path, access=Access.WRITE)
-        self.frames = NewFrames(self.bb, keys.POSE)
+        self.frames = NewFrames(self.bb, keys.POSE, clock)
         self.block = BlockCounter(config.block_frames)
         self.watch = FallWatch(config.rule)
 

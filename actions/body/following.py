@@ -26,9 +26,15 @@ from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
 from roverbt.perception.body.distance import PersonDistance, bearing_rad
+from roverbt.perception.body.landmarks import LEFT_SHOULDER, NOSE, RIGHT_SHOULDER
 from roverbt.perception.human.results import PoseLandmarks
 
-ALPHA, BETA = 0.5, 0.2  # the distance filter's gains (per frame)
+ALPHA, BETA = 0.5, 0.1  # the distance filter's gains (per frame)
+JUMP_M = 0.4  # a measurement this far from the prediction is an outlier: it moves the filter a quarter as much
+FEED_FORWARD = 0.8
+NEAR_TOP_PX = 8.0  # shoulders this close to the frame's top: the person is nearer than the camera can range
+NEAR_BACK_OFF_M_S = 0.15
+MAX_PERSON_M_S = 1.5  # a walking person's speed at most (bounds the feed-forward)
 VENDOR_CENTRE_PX = 30.0  # the vendor turns only when the body is more than this off the image's centre
 VENDOR_WZ_PER_PX = 0.002
 VENDOR_MAX_WZ = 0.8
@@ -74,8 +80,9 @@ class DistanceFilter:
         dt = max(1e-3, t - self._t)
         predicted = self.distance + self.rate * dt
         residual = measured - predicted
-        self.distance = predicted + ALPHA * residual
-        self.rate += BETA * residual / dt
+        weight = 0.25 if abs(residual) > JUMP_M else 1.0
+        self.distance = predicted + weight * ALPHA * residual
+        self.rate += weight * BETA * residual / dt
         self._t = t
 
     def reset(self) -> None:
@@ -99,8 +106,9 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self.robot, self.clock, self.config, self.camera = robot, clock, config, camera
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE.path, access=Access.READ)
+        self.bb.register_key(key=keys.ODOMETRY.path, access=Access.READ)
         self.bb.register_key(key=body_keys.FOLLOW.path, access=Access.WRITE)
-        self.frames = NewFrames(self.bb, keys.POSE)
+        self.frames = NewFrames(self.bb, keys.POSE, clock)
         self.ranger = PersonDistance()
         self.filter = DistanceFilter()
         self.state = FollowState()
@@ -109,11 +117,15 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self._centre_offset_px = 0.0
         self._v = 0.0
         self._t: float | None = None
+        self._near_at: float | None = None  # when the person last filled the frame's top (nearer than it can range)
+        self._odometry: Stamped | None = None
+        self.car_speed = 0.0  # the car's forward speed from odometry (0 without odometry)
 
     def update(self) -> Status:
         now = self.clock.now()
         dt = 0.0 if self._t is None else now - self._t
         self._t = now
+        self._measure_speed()
         obs = self.frames.next()
         if obs is not None and obs.value is not None:
             self._observe(obs.value, obs.stamp)
@@ -127,7 +139,10 @@ class FollowPerson(py_trees.behaviour.Behaviour):
             return Status.RUNNING
         d = self.filter.distance
         vx, wz = self._vendor(d) if c.rule == "vendor" else self._ours(d, dt)
-        too_close = d < c.safety_m
+        near = self._near_at is not None and now - self._near_at <= c.lost_s
+        if near and c.rule == "ours":
+            vx = -min(c.max_speed_m_s, NEAR_BACK_OFF_M_S) if c.back_off else 0.0
+        too_close = d < c.safety_m or near
         if too_close:
             vx = min(vx, 0.0) if c.back_off or c.rule == "vendor" else 0.0
         self._v = vx
@@ -136,7 +151,21 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self._publish("too close" if too_close else "following", command, obs)
         return Status.RUNNING
 
+    def _measure_speed(self) -> None:
+        odometry = keys.read(self.bb, keys.ODOMETRY)
+        last, self._odometry = self._odometry, odometry
+        if odometry is None or last is None or odometry.stamp <= last.stamp:
+            return
+        (x0, y0, yaw), (x1, y1, _) = last.value, odometry.value
+        forward = ((x1 - x0) * math.cos(yaw) + (y1 - y0) * math.sin(yaw)) / (odometry.stamp - last.stamp)
+        self.car_speed += 0.5 * (forward - self.car_speed)
+
     def _observe(self, pose: PoseLandmarks, stamp: float) -> None:
+        # A person whose head has left the frame's top stands nearer than the camera can range them (the landmarks
+        # beyond the frame are guesses): too close, whatever the distance estimate says.
+        top = pose.points_px[[NOSE, LEFT_SHOULDER, RIGHT_SHOULDER], 1] * (self.camera.height / pose.image_size[1])
+        if top[0] < 0.0 or top[1:].min() < NEAR_TOP_PX:
+            self._near_at = stamp
         forward = self.ranger.update(pose, self.camera)
         self._bearing = bearing_rad(pose, self.camera)
         self._centre_offset_px = self.camera.cx - float(pose.points_px[[11, 12, 23, 24], 0].mean())
@@ -150,8 +179,11 @@ class FollowPerson(py_trees.behaviour.Behaviour):
 
     def _ours(self, d: float, dt: float) -> tuple[float, float]:
         c = self.config
-        # The person's own speed away from the car: the distance's rate plus the car's own forward speed.
-        person = self.filter.rate + self.robot.last_command[0]
+        # The person's own speed away from the car: the distance's rate plus the car's own measured speed (never the
+        # command: a distance that stops changing would then hold the car at any speed).
+        # Taken at FEED_FORWARD of its value: a distance estimate that stops following the truth then lets the speed
+        # decay instead of holding it.
+        person = FEED_FORWARD * max(-MAX_PERSON_M_S, min(MAX_PERSON_M_S, self.filter.rate + self.car_speed))
         target = person + c.kp_distance * (d - c.set_point_m)
         target = max(-c.max_speed_m_s, min(c.max_speed_m_s, target))
         step = c.max_accel_m_s2 * dt

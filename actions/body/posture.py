@@ -29,7 +29,7 @@ from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
 from roverbt.perception.body.blocks import BlockCounter
 from roverbt.perception.body.facing import facing_camera
-from roverbt.perception.body.posture import LIMBS, raised_limbs
+from roverbt.perception.body.posture import LIMBS, raised_limbs, raised_limbs_ours
 
 PHASES = ("armed", "moving", "latched")
 
@@ -91,8 +91,11 @@ class PostureLatch:
 
 
 def limbs_raised(points_px: np.ndarray, rule: str) -> tuple[bool, bool, bool, bool]:
-    """The four limbs' raised flags by ``rule`` (``ours`` undoes the model's left/right swaps first)."""
-    return raised_limbs(facing_camera(points_px) if rule == "ours" else points_px)
+    """The four limbs' raised flags by ``rule`` (``ours`` undoes the model's left/right swaps first and reads a
+    leg as raised when its foot is off the floor)."""
+    if rule == "ours":
+        return raised_limbs_ours(facing_camera(points_px))
+    return raised_limbs(points_px)
 
 
 def moves_done(client: py_trees.blackboard.Client) -> int:
@@ -105,13 +108,13 @@ class JudgePostures(py_trees.behaviour.Behaviour):
     """Feeds each new pose frame with a person to a :class:`PostureLatch`, tells it when a move is done, and writes
     ``/body/posture`` every tick; always SUCCESS (it moves nothing)."""
 
-    def __init__(self, config: PostureControlConfig, name: str = "Judge postures") -> None:
+    def __init__(self, config: PostureControlConfig, clock: Clock, name: str = "Judge postures") -> None:
         super().__init__(name)
         self.bb = self.attach_blackboard_client(name=name)
         self.bb.register_key(key=keys.POSE.path, access=Access.READ)
         self.bb.register_key(key=body_keys.MOVES_DONE.path, access=Access.READ)
         self.bb.register_key(key=body_keys.POSTURE.path, access=Access.WRITE)
-        self.frames = NewFrames(self.bb, keys.POSE)
+        self.frames = NewFrames(self.bb, keys.POSE, clock)
         self.latch = PostureLatch(config)
 
     def update(self) -> Status:

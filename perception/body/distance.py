@@ -42,22 +42,26 @@ from roverbt.perception.human.results import VISIBLE, PoseLandmarks
 # m away (means of 21 frames; sd 1.5 cm): above the joints themselves (its ankle joint is at 0.066 m, 0.039 of
 # the height after Drillis and Contini, its heel's back at 0.017).
 FOOT_HEIGHTS_M: dict[int, float] = {LEFT_ANKLE: 0.095, RIGHT_ANKLE: 0.095, LEFT_HEEL: 0.05, RIGHT_HEEL: 0.05}
-FEET_CUT_OFF_PX = 4.0  # a foot landmark this close to the frame's bottom may be cut off
+FOOT_OF = {LEFT_ANKLE: "left", LEFT_HEEL: "left", RIGHT_ANKLE: "right", RIGHT_HEEL: "right"}
+FEET_CUT_OFF_PX = 24.0  # a foot landmark this close to the frame's bottom may be cut off, or placed by MediaPipe
+# beyond the frame and clipped: grazing and unreliable
 TORSO_SMOOTHING = 0.2  # the least weight of a new torso measurement (the first few are averaged evenly)
 
 
 def feet_distance_m(pose: PoseLandmarks, camera: CameraModel) -> float | None:
     """The forward distance (car frame x, metres) of the person's feet.
 
-    The mean car-frame x of the visible (>= 0.5) heels and ankles, each placed where its ray meets the plane at
-    its height above the floor: the back of the feet, about 3 cm behind the ankles of a person facing the car.
+    Each visible (>= 0.5) heel and ankle is placed where its ray meets the plane at its height above the floor
+    (the back of the feet, about 3 cm behind the ankles of a person facing the car); each foot's distance is the
+    mean of its points, and the nearer foot's is returned (the foot on the floor: one lifted in a step seems
+    further away).
 
     Returns:
         Metres ahead of the chassis centre, or None when no heel or ankle is visible, one of those used lies
-        within 4 px of the frame's bottom edge (the foot may be cut off), or a ray never reaches its plane.
+        within FEET_CUT_OFF_PX of the frame's bottom edge, or a ray never reaches its plane.
     """
     px = camera_pixels(pose, camera)
-    xs = []
+    feet: dict[int, list[float]] = {}
     for index, height in FOOT_HEIGHTS_M.items():
         if pose.visibility[index] < VISIBLE:
             continue
@@ -66,8 +70,9 @@ def feet_distance_m(pose: PoseLandmarks, camera: CameraModel) -> float | None:
         point = camera.pixels_to_plane(px[index], height)[0]
         if not np.all(np.isfinite(point)):
             return None
-        xs.append(float(point[0]))
-    return float(np.mean(xs)) if xs else None
+        feet.setdefault(FOOT_OF[index], []).append(float(point[0]))
+    # The nearer foot is the one on the floor: a foot lifted in a step is higher, so its landmarks seem further.
+    return min(float(np.mean(xs)) for xs in feet.values()) if feet else None
 
 
 def _body_centre_px(px: np.ndarray) -> np.ndarray:

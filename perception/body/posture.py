@@ -73,3 +73,28 @@ def raised_limbs(points_px: np.ndarray) -> tuple[bool, bool, bool, bool]:
         0.0 < r[2] < LEG_RAISED_BELOW,
         0.0 < r[3] < LEG_RAISED_BELOW,
     )
+
+
+LEG_LIFT_TORSO = 0.35  # ours: a foot this many torso lengths above the other one is off the floor
+
+
+def lifted_legs(points_px: np.ndarray) -> tuple[bool, bool]:
+    """Ours: (left, right) leg raised when its ankle is at least :data:`LEG_LIFT_TORSO` torso lengths (the 2-D
+    distance from the shoulders' midpoint to the hips') higher in the image than the other ankle.
+
+    The vendor's ratio reads the leg's length in the image, which a knee raised towards the camera foreshortens
+    (on the simulator's drawn person it misses most frontal raises); a lifted foot rises in the image whatever the
+    direction of the raise. Measured there: raises 0.64 to 1.6 torso lengths, standing and walking within 0.07.
+    """
+    p = np.asarray(points_px, dtype=float)
+    torso = float(np.linalg.norm((p[LEFT_SHOULDER] + p[RIGHT_SHOULDER]) / 2 - (p[LEFT_HIP] + p[RIGHT_HIP]) / 2))
+    if not torso > 0:
+        return False, False
+    lift = (p[RIGHT_ANKLE, 1] - p[LEFT_ANKLE, 1]) / torso
+    return bool(lift >= LEG_LIFT_TORSO), bool(-lift >= LEG_LIFT_TORSO)
+
+
+def raised_limbs_ours(points_px: np.ndarray) -> tuple[bool, bool, bool, bool]:
+    """Ours: the arms by the vendor's ratio, the legs by :func:`lifted_legs`, in :data:`LIMBS` order."""
+    arms = raised_limbs(points_px)[:2]
+    return (*arms, *lifted_legs(points_px))

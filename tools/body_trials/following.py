@@ -1,0 +1,184 @@
+"""Person-following trials: ``roverbt run person-following --trials N`` plays N walks of about 60 s.
+
+Each walk (drawn from the seed; in the car's start frame): the person stands at the set-point distance for 3 s,
+then walks a chain of legs for 60 s: straight on, turning (30 to 80 degrees to a side over the leg), stopping
+(2 to 4 s), and walking back towards the car (0.6 to 1.0 m, then a stop), at 0.25 to 0.4 m/s, facing the way
+they walk; at the end they step aside and through a door (out of view at once).
+
+Scores: ``distance_error_rms_m`` (the true horizontal distance from the camera to the person minus the set-point,
+while the person is in view, after the first 3 s), ``min_distance_m``, ``lost_s`` (time the person was in view
+while the tree had lost them), ``collisions`` (the car's body within 0.2 m of the person's feet),
+``stop_after_leaving_s`` (from the moment the person is out of view to the car's standstill; the worst walk).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from roverbt.actions.body import keys as body_keys
+from roverbt.common.chassis_geometry import geometry
+from roverbt.common.geometry import compose, relative
+from roverbt.config import Config
+from roverbt.lockstep import LockstepRunner
+from roverbt.modes import TrialReport, TrialRequest
+from roverbt.tools.body_trials.scenarios import people_world, play, start_pose
+
+WALK_S = 60.0
+SETTLE_S = 3.0
+PERSON_RADIUS_M = 0.2
+STILL_M_S = 0.01
+
+
+@dataclass(frozen=True)
+class Walk:
+    person: dict[str, Any]
+    leave_s: float  # when the person goes through the door
+    duration_s: float
+
+
+def walks(config: Config, n: int, seed: int) -> list[Walk]:
+    rng = np.random.default_rng(seed)
+    world = people_world(config)
+    car = start_pose(world)
+    set_point = config.person_following.set_point_m
+    out = []
+    for _ in range(n):
+        # The walk in the car's start frame: x ahead, y left; the camera is mount_x ahead of the car's centre.
+        x, y, heading = config.camera.mount_x_m + set_point, 0.0, 0.0
+        path = [[0.0, x, y, 180.0], [SETTLE_S, x, y, 180.0]]
+        t = SETTLE_S
+        while t < SETTLE_S + WALK_S:
+            kind = rng.choice(["straight", "turn", "stop", "towards"], p=[0.3, 0.35, 0.15, 0.2])
+            speed = float(rng.uniform(0.25, 0.4))
+            if kind == "stop":
+                t += float(rng.uniform(2.0, 4.0))
+                path.append([t, x, y])
+                continue
+            if kind == "towards":
+                back = float(rng.uniform(0.6, 1.0))
+                heading_back = heading + math.pi
+                x, y = x + back * math.cos(heading_back), y + back * math.sin(heading_back)
+                t += back / speed
+                path.append([t, x, y, math.degrees(heading_back)])
+                t += float(rng.uniform(1.5, 3.0))
+                path.append([t, x, y, math.degrees(heading_back)])
+                continue
+            length = float(rng.uniform(1.0, 2.0))
+            turn = math.radians(float(rng.uniform(30, 80))) * (1 if rng.random() < 0.5 else -1) if kind == "turn" else 0
+            steps = 4 if turn else 1
+            for _ in range(steps):
+                heading += turn / steps
+                x, y = x + length / steps * math.cos(heading), y + length / steps * math.sin(heading)
+                t += length / steps / speed
+                path.append([t, x, y])
+        # Aside and through a door: two steps to the side, then gone.
+        side = heading + math.pi / 2 * (1 if rng.random() < 0.5 else -1)
+        x, y = x + 0.4 * math.cos(side), y + 0.4 * math.sin(side)
+        t += 1.0
+        path.append([t, x, y])
+        leave = t + 0.05
+        path.append([leave, x + 30.0 * math.cos(side), y + 30.0 * math.sin(side)])
+        world_path = []
+        for point in path:
+            wx, wy, _ = compose(car, (point[1], point[2], 0.0))
+            world_path.append([point[0], wx, wy] + ([point[3] + math.degrees(car[2])] if len(point) > 3 else []))
+        look = {"height": float(rng.uniform(1.6, 1.9)), "shirt": [int(v) for v in rng.integers(30, 230, size=3)]}
+        out.append(Walk({**look, "path": world_path}, leave, leave + 3.0))
+    return out
+
+
+@dataclass
+class FollowResult:
+    walk: Walk
+    errors: list[float]
+    min_distance_m: float
+    lost_s: float
+    collisions: int
+    stop_after_leaving_s: float | None
+    wall_s: float
+
+
+def _in_view(runner: LockstepRunner) -> tuple[bool, float | None]:
+    """Whether the person is in the camera's view (most of their landmarks in the frame) and their true horizontal
+    distance from the camera."""
+    people = runner.car.people_at()
+    if not people:
+        return False, None
+    person = people[0]
+    camera, pose = runner.car.camera, runner.car.vehicle.pose
+    px, depth = person.project(camera, pose)
+    inside = [0 <= p[0] < camera.width and 0 <= p[1] < camera.height and depth[k] > 0 for k, p in px.items()]
+    feet = (person.joints["left_ankle"] + person.joints["right_ankle"]) / 2
+    cam = compose(pose, (camera.mount_x_m, 0.0, 0.0))
+    return sum(inside) >= 0.6 * len(inside), math.hypot(feet[0] - cam[0], feet[1] - cam[1])
+
+
+def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResult:
+    started = time.perf_counter()
+    set_point = config.person_following.set_point_m
+    g = geometry(chassis)
+    rec: dict[str, Any] = {"errors": [], "min": math.inf, "lost": 0.0, "collisions": 0, "left_at": None,
+                           "stopped": None, "touching": False}
+
+    def on_tick(r: LockstepRunner) -> None:
+        now = r.clock.now()
+        seen, distance = _in_view(r)
+        person = r.car.people_at()[0].joints
+        feet = (person["left_ankle"] + person["right_ankle"]) / 2
+        near = relative(r.car.vehicle.pose, (float(feet[0]), float(feet[1]), 0.0))
+        touching = abs(near[0]) < g.length_m / 2 + PERSON_RADIUS_M and abs(near[1]) < g.width_m / 2 + PERSON_RADIUS_M
+        if touching and not rec["touching"]:
+            rec["collisions"] += 1
+        rec["touching"] = touching
+        if now < walk.leave_s and seen and distance is not None:
+            rec["min"] = min(rec["min"], distance)
+            if now >= SETTLE_S:
+                rec["errors"].append(distance - set_point)
+        if now >= walk.leave_s and rec["left_at"] is None:
+            rec["left_at"] = now
+        still = r.car.vehicle.speed < STILL_M_S and abs(r.car.vehicle.wz) < 0.02
+        if rec["left_at"] is not None and rec["stopped"] is None and still:
+            rec["stopped"] = now
+
+    played = play("person-following", config, chassis, [walk.person], walk.duration_s, seed,
+                  watch=(body_keys.FOLLOW,), on_tick=on_tick)
+    lost = 0.0
+    dt = played.runner.config.sim.dt_s
+    for sample in played.samples:
+        follow = sample.states.get(body_keys.FOLLOW.path)
+        if SETTLE_S <= sample.t < walk.leave_s and follow is not None and follow.status in ("lost", "waiting"):
+            lost += dt
+    stop = None if rec["stopped"] is None else rec["stopped"] - rec["left_at"]
+    return FollowResult(walk, rec["errors"], rec["min"], lost, rec["collisions"], stop, time.perf_counter() - started)
+
+
+def summarise(results: list[FollowResult]) -> dict[str, Any]:
+    errors = np.array([e for r in results for e in r.errors])
+    stops = [r.stop_after_leaving_s for r in results]
+    return {
+        "walks": len(results),
+        "distance_error_rms_m": round(float(np.sqrt(np.mean(errors ** 2))), 4) if len(errors) else None,
+        "distance_error_mean_m": round(float(errors.mean()), 4) if len(errors) else None,
+        "min_distance_m": round(min(r.min_distance_m for r in results), 3),
+        "lost_s": round(sum(r.lost_s for r in results), 2),
+        "collisions": sum(r.collisions for r in results),
+        "stop_after_leaving_s": None if None in stops else round(max(stops), 3),
+        "wall_s": round(sum(r.wall_s for r in results), 1),
+    }
+
+
+def run_trials(config: Config, chassis: str, n: int, seed: int) -> tuple[dict[str, Any], list[FollowResult]]:
+    results = [run_walk(config, chassis, w, seed * 1000 + i) for i, w in enumerate(walks(config, n, seed))]
+    return {"mode": "person-following", "rule": config.person_following.rule, "chassis": chassis, "seed": seed,
+            "set_point_m": config.person_following.set_point_m, **summarise(results)}, results
+
+
+def run(request: TrialRequest) -> TrialReport:
+    """The person-following mode's trial runner: ``--trials N`` walks of about 60 s."""
+    summary, _ = run_trials(request.config, request.chassis, request.trials, request.seed)
+    return TrialReport(summary, "\n".join(f"{k:<22} {v}" for k, v in summary.items()))
