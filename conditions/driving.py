@@ -39,12 +39,26 @@ class LightIs(_Reads):
 
 
 class StopLineWithinReach(_Reads):
-    """SUCCESS while the stop line is at most ``reach_m`` ahead of the front bumper, and not more than
-    ``overrun_m`` behind it (a car that stopped a little over the line stays stopped; one well over it goes on)."""
+    """SUCCESS while the stop line is at most ``reach_m`` ahead of the front bumper: from when it is first seen
+    there at least ``commit_m`` ahead (the car can still stop before it), and then until it is more than
+    ``overrun_m`` behind the bumper (a car that stopped a little over the line stays stopped; one well over it
+    goes on). A red that comes when the line is already nearer than ``commit_m`` is passed through, as at an
+    amber light: braking then would leave the car standing on the line."""
 
-    def __init__(self, reach_m: float, overrun_m: float = 0.05, name: str = "Stop line within reach?") -> None:
-        super().__init__(name, driving_keys.CROSSWALK, lambda a: -overrun_m < a.stop_line_m <= reach_m,
-                         lambda a: f"stop line {a.stop_line_m:+.2f} m")
+    def __init__(self, reach_m: float, commit_m: float = 0.03, overrun_m: float = 0.05,
+                 name: str = "Stop line within reach?") -> None:
+        super().__init__(name, driving_keys.CROSSWALK, self._within, lambda a: f"stop line {a.stop_line_m:+.2f} m")
+        self.reach_m, self.commit_m, self.overrun_m = reach_m, commit_m, overrun_m
+        self.engaged = False
+
+    def _within(self, ahead: Any) -> bool:
+        low = -self.overrun_m if self.engaged else self.commit_m
+        self.engaged = low < ahead.stop_line_m <= self.reach_m
+        return self.engaged
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            self.engaged = False  # the red is over (or another branch took over): the next red starts afresh
 
 
 class InCrosswalkZone(_Reads):

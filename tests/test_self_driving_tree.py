@@ -252,3 +252,28 @@ def test_every_preempted_manoeuvre_stops_the_car(branch: str):
     assert _read(driving_keys.DECISION) == "perception stale: brake"
     h.shutdown()
     assert h.last_command == (0.0, 0.0, 0.0)
+
+
+def test_a_red_that_comes_when_the_line_is_too_near_to_stop_before_is_passed_through():
+    from roverbt.actions.driving.crosswalk import CrosswalkAhead
+    from roverbt.common.stamped import Stamped
+    from roverbt.conditions.driving import StopLineWithinReach
+
+    condition = StopLineWithinReach(0.6, commit_m=0.03, overrun_m=0.05)
+    writer = py_trees.blackboard.Client(name="test writer")
+    writer.register_key(key=driving_keys.CROSSWALK.path, access=py_trees.common.Access.WRITE)
+
+    def at(line_m: float) -> py_trees.common.Status:
+        writer.set(driving_keys.CROSSWALK.path, Stamped(CrosswalkAhead(line_m + 0.5, line_m, 1.0, 3), 0.0),
+                   overwrite=True)
+        condition.tick_once()
+        return condition.status
+
+    assert at(0.01) == py_trees.common.Status.FAILURE  # red with the line 1 cm ahead: go on
+    assert at(-0.02) == py_trees.common.Status.FAILURE
+    assert at(0.3) == py_trees.common.Status.SUCCESS  # seen in time: stop ...
+    assert at(0.01) == py_trees.common.Status.SUCCESS  # ... and hold, even a little over the line
+    assert at(-0.04) == py_trees.common.Status.SUCCESS
+    assert at(-0.06) == py_trees.common.Status.FAILURE  # well over it: go on
+    condition.stop(py_trees.common.Status.INVALID)
+    assert at(0.02) == py_trees.common.Status.FAILURE  # a new red starts afresh

@@ -7,6 +7,10 @@ are, what the light really shows); the tree knows none of it.
 Each trial draws from its seed: the start (+-20 cm along the road, +-3 cm across, +-5 degrees), the junction's
 sign (right 50 %, go 35 %, none 15 %), the light's phase and its red and green times, and the lighting
 (brightness 0.8..1.15, pixel noise 0..3, blur 0..0.6 px).
+
+A red-light violation is the front bumper crossing the stop line while the light has been red for at least
+``AMBER_S`` (0.3 s: the time a car at the crosswalk's speed needs to see the change and stop); a crossing within
+that time of the change is an amber crossing, counted apart (``amber_crossings``).
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ TRIAL_LIMIT_S = 240.0
 STALL_S = 20.0  # longer than any red phase: a car that stands this long has given up
 OFF_ROAD_S = 5.0  # a car with a wheel off the road this long, before any parking, has left the course
 JUNCTION_SIGNS = (("right", 0.5), ("go", 0.35), (None, 0.15))
+AMBER_S = 0.3  # a crossing within this long of the light turning red is an amber crossing (no time to stop)
 RED_STOP_RANGE_M = 0.5  # a standstill on red with the bumper at most this far before the line is a red stop
 STOP_SETTLE_S = 0.3  # ... once it has lasted this long
 
@@ -62,6 +67,7 @@ class TrialResult:
     parked: bool
     took_branch: bool
     red_light_violations: int
+    amber_crossings: int
     red_stops_m: list[float]
     crosswalk_speed_max: float
     departures: int
@@ -134,7 +140,9 @@ class _Referee:
         self.line_s = crossing["s"] - prior.stop_line_before
         self.zebra = (crossing["s"], crossing["s"] + prior.length)
         self.violations = 0
+        self.amber_crossings = 0
         self.red_stops: list[float] = []
+        self._red_since: float | None = None
         self.crosswalk_speed = 0.0
         self._front_s: float | None = None
         self._still_since: float | None = None
@@ -151,14 +159,20 @@ class _Referee:
         front = self._along(compose(v.pose, (self.half, 0.0, 0.0))[:2])
         rear = self._along(compose(v.pose, (-self.half, 0.0, 0.0))[:2])
         red = run.car.light_state() == "red"
+        now = run.clock.now()
+        self._red_since = (now if self._red_since is None else self._red_since) if red else None
         if front is not None and self._front_s is not None and self._front_s < 0.0 <= front and red:
-            self.violations += 1
+            # Over the line on red: a violation, unless the light changed as the car reached the line (within the
+            # time anyone needs to stop: an amber crossing, counted apart).
+            if now - self._red_since >= AMBER_S:
+                self.violations += 1
+            else:
+                self.amber_crossings += 1
         self._front_s = front
         if front is not None and rear is not None:
             zebra0, zebra1 = (z - self.line_s for z in self.zebra)
             if front >= zebra0 and rear <= zebra1:
                 self.crosswalk_speed = max(self.crosswalk_speed, v.speed)
-        now = run.clock.now()
         if v.speed > 0.01:
             self._still_since, self._counted = None, False
         elif v.speed < 1e-3 and self._still_since is None:
@@ -224,7 +238,8 @@ def run_trial(config: Config, chassis: str, world: CourseMap, setup: TrialSetup,
     total = runner.car.metrics.departures
     before = total if state["departures"] is None else state["departures"]
     return TrialResult(setup, result, parked, runner.car.metrics.took_branch(trial_world.branches[0].name),
-                       referee.violations, referee.red_stops, referee.crosswalk_speed, before, total - before,
+                       referee.violations, referee.amber_crossings, referee.red_stops, referee.crosswalk_speed, before,
+                       total - before,
                        runner.car.contacts, state["t"] if result.startswith("parked") else None,
                        runner.watchdog.trips, runner.ticks, wall)
 
@@ -242,6 +257,7 @@ def summarise(results: list[TrialResult]) -> dict[str, Any]:
         "completed": sum(r.result.startswith("parked") for r in results),
         "parked_rate": round(sum(r.parked for r in results) / len(results), 4),
         "red_light_violations": sum(r.red_light_violations for r in results),
+        "amber_crossings": sum(r.amber_crossings for r in results),
         "red_stops": len(stops),
         "stop_distance_m_min": round(min(stops), 4) if stops else None,
         "stop_distance_m_max": round(max(stops), 4) if stops else None,
