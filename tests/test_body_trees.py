@@ -319,12 +319,18 @@ def follow_state():
     return _read(body_keys.FOLLOW)
 
 
+def following(**settings) -> TreeHarness:
+    """The person-following tree with the camera at 412, the tilt the hand-made poses' distances are worked out
+    for (the mode's default is a little higher)."""
+    return TreeHarness("person-following", person_following={"camera_servo_position": 412, **settings})
+
+
 def follow(h: TreeHarness, p, n: int) -> None:
     frames(h, [p] * n)
 
 
 def test_following_waits_without_a_person_and_drives_towards_one_beyond_the_set_point():
-    h = TreeHarness("person-following")
+    h = following()
     settle(h)
     h.tick(n=10)
     assert moving(h) == [] and follow_state().status == "waiting"
@@ -335,7 +341,7 @@ def test_following_waits_without_a_person_and_drives_towards_one_beyond_the_set_
 
 
 def test_following_turns_towards_a_person_to_the_left():
-    h = TreeHarness("person-following")
+    h = following()
     settle(h)
     follow(h, pose(shift_x=-150, shift_y=20), 10)  # left of the image's centre, near the set-point
     assert follow_state().bearing_rad > 0.2
@@ -343,11 +349,11 @@ def test_following_turns_towards_a_person_to_the_left():
 
 
 def test_following_holds_still_at_the_set_point_and_never_drives_at_a_person_too_close():
-    h = TreeHarness("person-following")
+    h = following()
     settle(h)
     follow(h, pose(shift_y=20), 30)  # at the set-point (1.53 m)
     assert abs(h.last_command[0]) < 0.05
-    near = TreeHarness("person-following", person_following={"back_off": False})
+    near = following(back_off=False)
     settle(near)
     follow(near, pose(scale=2.6, shift_y=-40), 20)  # the torso fills the frame: well inside the safety distance
     assert follow_state().distance_m < 0.9 and follow_state().status == "too close"
@@ -355,26 +361,26 @@ def test_following_holds_still_at_the_set_point_and_never_drives_at_a_person_too
 
 
 def test_following_backs_off_from_a_person_too_close():
-    h = TreeHarness("person-following")
+    h = following()
     settle(h)
     follow(h, pose(scale=2.6, shift_y=-40), 20)
-    assert h.last_command[0] < -0.1
+    assert h.last_command[0] <= -0.1 + 1e-9
 
 
 def test_following_stops_when_the_person_is_lost():
-    h = TreeHarness("person-following")
+    h = following()
     settle(h)
     follow(h, pose(), 20)
     assert h.last_command[0] > 0.1
     lost_at = h.now
     frames(h, [None] * 10)
     stops = [t for t, *c in h.chassis.log if t > lost_at and not any(c)]
-    assert stops and stops[0] - lost_at <= 0.3 + 2 * DT
+    assert stops and stops[0] - lost_at <= h.config.person_following.lost_s + 2 * DT
     assert h.last_command == (0.0, 0.0, 0.0) and follow_state().status == "lost"
 
 
 def test_the_vendor_law_does_nothing_within_its_dead_band_and_full_speed_outside_it():
-    h = TreeHarness("person-following", person_following={"rule": "vendor"})
+    h = following(rule="vendor")
     settle(h)
     follow(h, pose(shift_y=20), 10)  # 1.53 m: inside 1.5 +- 0.15
     assert h.last_command[0] == 0.0
@@ -383,7 +389,7 @@ def test_the_vendor_law_does_nothing_within_its_dead_band_and_full_speed_outside
 
 
 def test_stopping_the_tree_while_following_stops_the_car():
-    h = TreeHarness("person-following")
+    h = following()
     settle(h)
     follow(h, pose(), 20)
     assert h.last_command[0] > 0.0

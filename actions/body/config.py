@@ -227,7 +227,7 @@ class PersonFollowingConfig:
     set_point_m: float = 1.5
     safety_m: float = 0.9
     back_off: bool = True
-    lost_s: float = 0.3
+    lost_s: float = 0.15
     kp_distance: float = 0.9
     kp_bearing: float = 1.6
     max_speed_m_s: float = 0.4

@@ -29,11 +29,11 @@ from roverbt.perception.body.distance import PersonDistance, bearing_rad
 from roverbt.perception.body.landmarks import LEFT_SHOULDER, NOSE, RIGHT_SHOULDER
 from roverbt.perception.human.results import PoseLandmarks
 
-ALPHA, BETA = 0.5, 0.1  # the distance filter's gains (per frame)
+ALPHA, BETA = 0.35, 0.08  # the distance filter's gains (per frame)
 JUMP_M = 0.4  # a measurement this far from the prediction is an outlier: it moves the filter a quarter as much
 FEED_FORWARD = 0.8
 NEAR_TOP_PX = 8.0  # shoulders this close to the frame's top: the person is nearer than the camera can range
-NEAR_BACK_OFF_M_S = 0.15
+NEAR_BACK_OFF_M_S = 0.1
 MAX_PERSON_M_S = 1.5  # a walking person's speed at most (bounds the feed-forward)
 VENDOR_CENTRE_PX = 30.0  # the vendor turns only when the body is more than this off the image's centre
 VENDOR_WZ_PER_PX = 0.002
@@ -117,7 +117,8 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self._centre_offset_px = 0.0
         self._v = 0.0
         self._t: float | None = None
-        self._near_at: float | None = None  # when the person last filled the frame's top (nearer than it can range)
+        self._near_at: float | None = None  # when the person's head was last out of the frame's top
+        self._very_near_at: float | None = None  # ... and their shoulders at its edge
         self._odometry: Stamped | None = None
         self.car_speed = 0.0  # the car's forward speed from odometry (0 without odometry)
 
@@ -140,9 +141,13 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         d = self.filter.distance
         vx, wz = self._vendor(d) if c.rule == "vendor" else self._ours(d, dt)
         near = self._near_at is not None and now - self._near_at <= c.lost_s
-        if near and c.rule == "ours":
-            vx = -min(c.max_speed_m_s, NEAR_BACK_OFF_M_S) if c.back_off else 0.0
-        too_close = d < c.safety_m or near
+        very_near = self._very_near_at is not None and now - self._very_near_at <= c.lost_s
+        if c.rule == "ours" and (near or very_near):
+            vx = min(vx, 0.0)  # the head has left the frame: never nearer
+            if very_near:  # the shoulders too: back off at least as fast as the person comes on
+                closing = self.filter.rate + self.car_speed
+                vx = max(-c.max_speed_m_s, min(-NEAR_BACK_OFF_M_S, closing - NEAR_BACK_OFF_M_S)) if c.back_off else 0.0
+        too_close = d < c.safety_m or very_near
         if too_close:
             vx = min(vx, 0.0) if c.back_off or c.rule == "vendor" else 0.0
         self._v = vx
@@ -161,11 +166,14 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self.car_speed += 0.5 * (forward - self.car_speed)
 
     def _observe(self, pose: PoseLandmarks, stamp: float) -> None:
-        # A person whose head has left the frame's top stands nearer than the camera can range them (the landmarks
-        # beyond the frame are guesses): too close, whatever the distance estimate says.
+        # A person whose head has left the frame's top stands nearer than the camera can range them well (the pose
+        # model soon loses them, and its landmarks beyond the frame are guesses): too close, whatever the distance
+        # estimate says.
         top = pose.points_px[[NOSE, LEFT_SHOULDER, RIGHT_SHOULDER], 1] * (self.camera.height / pose.image_size[1])
-        if top[0] < 0.0 or top[1:].min() < NEAR_TOP_PX:
+        if top[0] < 0.0:
             self._near_at = stamp
+        if top[1:].min() < NEAR_TOP_PX:
+            self._very_near_at = stamp
         forward = self.ranger.update(pose, self.camera)
         self._bearing = bearing_rad(pose, self.camera)
         self._centre_offset_px = self.camera.cx - float(pose.points_px[[11, 12, 23, 24], 0].mean())
