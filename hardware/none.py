@@ -1,4 +1,4 @@
-"""The ``none`` backend: a chassis that only records (and optionally prints) what it was told."""
+"""The ``none`` backend: a chassis and a buzzer that only record (and optionally print) what they were told."""
 
 from __future__ import annotations
 
@@ -39,6 +39,27 @@ class RecordingChassis:
 
 
 
+class RecordingBuzzer:
+    """Records every tone as (time, frequency, on_s, off_s, repeat) and ``off()`` as a zero tone; prints each when
+    ``echo`` is a stream."""
+
+    def __init__(self, now: Callable[[], float], echo: TextIO | None = None) -> None:
+        self._now = now
+        self.log: list[tuple[float, float, float, float, int]] = []
+        self.echo = echo
+
+    def sound(self, frequency_hz: float, on_s: float, off_s: float = 0.0, repeat: int = 1) -> None:
+        self.log.append((self._now(), float(frequency_hz), float(on_s), float(off_s), int(repeat)))
+        if self.echo is not None:
+            print(f"t={self._now():.3f} buzzer {frequency_hz:.0f} Hz {on_s:.2f} s on, {off_s:.2f} s off, x{repeat}",
+                  file=self.echo)
+
+    def off(self) -> None:
+        self.log.append((self._now(), 0.0, 0.0, 0.0, 0))
+        if self.echo is not None:
+            print(f"t={self._now():.3f} buzzer off", file=self.echo)
+
+
 def open_none(request: BackendRequest) -> OpenBackend:
     """Perception-only runs on a camera or a video: the commands the tree would send are recorded (and printed)."""
     from roverbt.hardware.video_camera import VideoCamera
@@ -46,8 +67,11 @@ def open_none(request: BackendRequest) -> OpenBackend:
     if request.camera is None:
         raise BackendError("the none backend has no camera of its own: give --camera INDEX_OR_VIDEO")
     camera = VideoCamera(request.camera)
-    chassis = RecordingChassis(request.now, echo=sys.stderr if request.echo else None)
-    return OpenBackend({"chassis": chassis}, camera, close=camera.close, summary=lambda: {"commands": len(chassis.log)})
+    echo = sys.stderr if request.echo else None
+    chassis = RecordingChassis(request.now, echo=echo)
+    buzzer = RecordingBuzzer(request.now, echo=echo)
+    return OpenBackend({"chassis": chassis, "buzzer": buzzer}, camera, close=camera.close,
+                       summary=lambda: {"commands": len(chassis.log), "tones": len(buzzer.log)})
 
 
 BACKEND = BackendSpec("none", "no robot: perception on a camera or video, commands printed, never sent", open_none)
