@@ -411,3 +411,17 @@ def test_our_rule_sees_a_knee_raised_towards_the_camera_that_the_vendors_ratio_m
     assert lifted_legs(make().points_px) == (False, False)
     points[lm.LEFT_ANKLE] = (345, 380)  # 40 px up on a 120 px torso: not off the floor yet
     assert lifted_legs(points) == (False, False)
+
+
+def test_our_rule_judges_no_limb_of_a_body_partly_out_of_the_frame():
+    from body_poses import pose as make
+    from roverbt.perception.body.posture import raised_limbs_ours
+
+    assert raised_limbs_ours(make("left_leg").points_px, 640) == (False, False, True, False)
+    at_edge = make("left_leg", shift_x=300)  # the left side past the frame's right edge
+    assert raised_limbs_ours(at_edge.points_px, 640) == (False, False, False, False)
+    h = TreeHarness("posture-control", posture_control={"rule": "ours"})
+    settle(h)
+    frames(h, [at_edge] * 8)
+    h.tick(n=40)
+    assert moving(h) == []

@@ -122,7 +122,7 @@ class JudgeClothing(py_trees.behaviour.Behaviour):
         elif phase == "controlling" and self.latch.phase != "moving":
             matched = sample is not None and same_clothes(sample, np.array(colour), c)
             if matched:
-                self.latch.frame(limbs_raised(pose.points_px, c.rule))
+                self.latch.frame(limbs_raised(pose, c.rule))
             else:
                 ignored += 1
         self.watch = ClothingWatch(w.rule, phase, colour, calibrations, matched, ignored)

@@ -15,7 +15,6 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
@@ -30,6 +29,7 @@ from roverbt.hardware.robot import Robot
 from roverbt.perception.body.blocks import BlockCounter
 from roverbt.perception.body.facing import facing_camera
 from roverbt.perception.body.posture import LIMBS, raised_limbs, raised_limbs_ours
+from roverbt.perception.human.results import PoseLandmarks
 
 PHASES = ("armed", "moving", "latched")
 
@@ -90,12 +90,12 @@ class PostureLatch:
         return PostureWatch(self.phase, self.limb, (self.block.frames, self.block.counts), self.moves, self.rearms)
 
 
-def limbs_raised(points_px: np.ndarray, rule: str) -> tuple[bool, bool, bool, bool]:
-    """The four limbs' raised flags by ``rule`` (``ours`` undoes the model's left/right swaps first and reads a
-    leg as raised when its foot is off the floor)."""
+def limbs_raised(pose: PoseLandmarks, rule: str) -> tuple[bool, bool, bool, bool]:
+    """The four limbs' raised flags by ``rule`` (``ours`` undoes the model's left/right swaps first, reads a leg as
+    raised when its foot is off the floor, and judges no limb of a body partly out of the frame)."""
     if rule == "ours":
-        return raised_limbs_ours(facing_camera(points_px))
-    return raised_limbs(points_px)
+        return raised_limbs_ours(facing_camera(pose.points_px), pose.image_size[0])
+    return raised_limbs(pose.points_px)
 
 
 def moves_done(client: py_trees.blackboard.Client) -> int:
@@ -122,7 +122,7 @@ class JudgePostures(py_trees.behaviour.Behaviour):
             self.latch.move_done()
         obs = self.frames.next()
         if obs is not None and obs.value is not None:
-            self.latch.frame(limbs_raised(obs.value.points_px, self.latch.config.rule))
+            self.latch.frame(limbs_raised(obs.value, self.latch.config.rule))
         watch = self.latch.watch()
         self.bb.set(body_keys.POSTURE.path, Stamped(watch, self.frames.stamp or 0.0), overwrite=True)
         self.feedback_message = f"{watch.phase}" + (f" (last: {watch.limb})" if watch.limb else "")

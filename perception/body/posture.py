@@ -75,7 +75,8 @@ def raised_limbs(points_px: np.ndarray) -> tuple[bool, bool, bool, bool]:
     )
 
 
-LEG_LIFT_TORSO = 0.35  # ours: a foot this many torso lengths above the other one is off the floor
+LEG_LIFT_TORSO = 0.5  # ours: a foot this many torso lengths above the other one is off the floor
+EDGE_SHARE = 0.03  # ours: a body this close to the frame's side (share of its width) is partly out of view
 
 
 def lifted_legs(points_px: np.ndarray) -> tuple[bool, bool]:
@@ -84,7 +85,8 @@ def lifted_legs(points_px: np.ndarray) -> tuple[bool, bool]:
 
     The vendor's ratio reads the leg's length in the image, which a knee raised towards the camera foreshortens
     (on the simulator's drawn person it misses most frontal raises); a lifted foot rises in the image whatever the
-    direction of the raise. Measured there: raises 0.64 to 1.6 torso lengths, standing and walking within 0.07.
+    direction of the raise. Measured there: raises 0.64 to 1.6 torso lengths; standing and walking within 0.2 in
+    the middle of the frame, up to 0.37 at its side edge (where the model's legs are guesses).
     """
     p = np.asarray(points_px, dtype=float)
     torso = float(np.linalg.norm((p[LEFT_SHOULDER] + p[RIGHT_SHOULDER]) / 2 - (p[LEFT_HIP] + p[RIGHT_HIP]) / 2))
@@ -94,7 +96,18 @@ def lifted_legs(points_px: np.ndarray) -> tuple[bool, bool]:
     return bool(lift >= LEG_LIFT_TORSO), bool(-lift >= LEG_LIFT_TORSO)
 
 
-def raised_limbs_ours(points_px: np.ndarray) -> tuple[bool, bool, bool, bool]:
-    """Ours: the arms by the vendor's ratio, the legs by :func:`lifted_legs`, in :data:`LIMBS` order."""
+def in_view(points_px: np.ndarray, width: float) -> bool:
+    """The shoulders, hips and ankles are all inside the frame, clear of its side edges by :data:`EDGE_SHARE`."""
+    xs = np.asarray(points_px, dtype=float)[[LEFT_SHOULDER, RIGHT_SHOULDER, LEFT_HIP, RIGHT_HIP, LEFT_ANKLE,
+                                             RIGHT_ANKLE], 0]
+    margin = EDGE_SHARE * width
+    return bool(xs.min() >= margin and xs.max() <= width - margin)
+
+
+def raised_limbs_ours(points_px: np.ndarray, width: float | None = None) -> tuple[bool, bool, bool, bool]:
+    """Ours: the arms by the vendor's ratio, the legs by :func:`lifted_legs`, in :data:`LIMBS` order; nothing is
+    raised for a body partly out of the frame (when ``width``, the frame's, is given)."""
+    if width is not None and not in_view(points_px, width):
+        return False, False, False, False
     arms = raised_limbs(points_px)[:2]
     return (*arms, *lifted_legs(points_px))
