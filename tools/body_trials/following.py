@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,14 +25,64 @@ from roverbt.actions.body import keys as body_keys
 from roverbt.common.chassis_geometry import geometry
 from roverbt.common.geometry import compose, relative
 from roverbt.config import Config
+from roverbt.hardware.sim.people import ScriptedPerson
 from roverbt.lockstep import LockstepRunner
 from roverbt.modes import TrialReport, TrialRequest
 from roverbt.tools.body_trials.scenarios import people_world, play, start_pose
 
+CLEARANCE_M = 1.0  # a walker coming towards the car waits while the camera is nearer than this ...
+MAX_WAIT_S = 3.0  # ... for at most this long at a time (then walks on, into the car if it has not moved)
 WALK_S = 60.0
 SETTLE_S = 3.0
 PERSON_RADIUS_M = 0.2
 STILL_M_S = 0.01
+WAIT_LIMIT_S = 60.0  # how much longer than scripted a walk may take with the walker waiting for the car
+
+
+class CourteousWalker(ScriptedPerson):
+    """A scripted walker who, like anyone walking up to a robot, waits instead of walking into it: while its next
+    step would bring it nearer than ``CLEARANCE_M`` to the car's camera (and nearer than now), its script's clock
+    stands still, for up to ``MAX_WAIT_S`` at a time. ``script_t`` is where the script has got to."""
+
+    def __init__(self, script: ScriptedPerson, car: Callable[[], tuple[float, float, float]], camera_x: float) -> None:
+        super().__init__(script.path, script.poses, script.person, script.walk)
+        self._car, self._camera_x = car, camera_x
+        self.script_t = 0.0
+        self._t: float | None = None
+        self._inside = False
+        self._waited = 0.0
+
+    def _gap(self, script_t: float) -> float:
+        x, y, *_ = super().place(script_t)
+        cam = compose(self._car(), (self._camera_x, 0.0, 0.0))
+        return math.hypot(x - cam[0], y - cam[1])
+
+    def _advance(self, t: float) -> float:
+        if self._t is None or t < self._t:
+            self._t, self.script_t = t, t
+            return self.script_t
+        step = t - self._t
+        self._t = t
+        if step > 0:
+            ahead = self.script_t + step
+            blocked = self._gap(ahead) < CLEARANCE_M and self._gap(ahead) < self._gap(self.script_t)
+            if blocked and self._waited < MAX_WAIT_S:
+                self._waited += step
+            else:
+                self.script_t = ahead
+                self._waited = 0.0 if not blocked else self._waited
+        return self.script_t
+
+    def place(self, t: float) -> tuple[float, float, float, float, float]:
+        return super().place(t if self._inside else self._advance(t))
+
+    def at(self, t: float):  # noqa: ANN201 - a PosedPerson, as the base class's
+        script_t = self._advance(t)
+        self._inside = True  # the base class's at() calls place() with the script's time
+        try:
+            return super().at(script_t)
+        finally:
+            self._inside = False
 
 
 @dataclass(frozen=True)
@@ -135,23 +186,33 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
         if touching and not rec["touching"]:
             rec["collisions"] += 1
         rec["touching"] = touching
-        if now < walk.leave_s and seen and distance is not None:
+        if rec["left_at"] is None and seen and distance is not None:
             rec["min"] = min(rec["min"], distance)
             if now >= SETTLE_S:
                 rec["errors"].append(distance - set_point)
-        if now >= walk.leave_s and rec["left_at"] is None:
+        if walker["person"] is not None and walker["person"].script_t >= walk.leave_s and rec["left_at"] is None:
             rec["left_at"] = now
+        if rec["left_at"] is not None and now >= rec["left_at"] + 3.0:
+            r.finished = True
         still = r.car.vehicle.speed < STILL_M_S and abs(r.car.vehicle.wz) < 0.02
         if rec["left_at"] is not None and rec["stopped"] is None and still:
             rec["stopped"] = now
 
-    played = play("person-following", config, chassis, [walk.person], walk.duration_s, seed,
+    walker: dict[str, CourteousWalker | None] = {"person": None}
+
+    def courteous(runner: LockstepRunner) -> list[CourteousWalker]:
+        walker["person"] = CourteousWalker(ScriptedPerson.from_dict(walk.person), lambda: runner.car.vehicle.pose,
+                                           runner.config.camera.mount_x_m)
+        return [walker["person"]]
+
+    played = play("person-following", config, chassis, courteous, walk.duration_s + WAIT_LIMIT_S, seed,
                   watch=(body_keys.FOLLOW,), on_tick=on_tick)
     lost = 0.0
     dt = played.runner.config.sim.dt_s
     for sample in played.samples:
         follow = sample.states.get(body_keys.FOLLOW.path)
-        if SETTLE_S <= sample.t < walk.leave_s and follow is not None and follow.status in ("lost", "waiting"):
+        left = rec["left_at"] if rec["left_at"] is not None else math.inf
+        if SETTLE_S <= sample.t < left and follow is not None and follow.status in ("lost", "waiting"):
             lost += dt
     stop = None if rec["stopped"] is None else rec["stopped"] - rec["left_at"]
     return FollowResult(walk, rec["errors"], rec["min"], lost, rec["collisions"], stop, time.perf_counter() - started)

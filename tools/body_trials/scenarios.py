@@ -74,12 +74,14 @@ class Played:
         return [(s.t, s.states.get(key.path)) for s in self.samples]
 
 
-def play(mode: str, config: Config, chassis: str, people: Sequence[ScriptedPerson | Mapping[str, Any]],
+def play(mode: str, config: Config, chassis: str,
+         people: Sequence[ScriptedPerson | Mapping[str, Any]] | Callable[[LockstepRunner], Sequence[ScriptedPerson]],
          duration_s: float, seed: int, watch: Sequence[keys.Key] = (), options: dict[str, Any] | None = None,
          on_tick: Callable[[LockstepRunner], None] | None = None) -> Played:
     """Plays ``people`` for ``duration_s`` through mode ``mode``'s tree.
 
     Args:
+        people: the people, or a function making them from the runner (people who react to the car).
         watch: blackboard keys recorded each tick (their values, unstamped).
         on_tick: also called after each tick (it may set ``runner.finished``).
     """
@@ -88,7 +90,7 @@ def play(mode: str, config: Config, chassis: str, people: Sequence[ScriptedPerso
     world = people_world(config)
     runner = LockstepRunner(spec, config, chassis, seed, start=start_pose(world), world=world, options=options,
                             stall_s=None)
-    scripted = [runner.car.add_person(p) for p in people]
+    scripted = [runner.car.add_person(p) for p in (people(runner) if callable(people) else people)]
     reader = py_trees.blackboard.Client(name=f"{mode} scenario")
     for key in (keys.POSE, *watch):
         reader.register_key(key=key.path, access=py_trees.common.Access.READ)
