@@ -32,6 +32,8 @@ from roverbt.perception.human.results import PoseLandmarks
 ALPHA, BETA = 0.35, 0.08  # the distance filter's gains (per frame)
 JUMP_M = 0.4  # a measurement this far from the prediction is an outlier: it moves the filter a quarter as much
 FEED_FORWARD = 0.8
+ACKERMANN_CREEP_BEARING_RAD = 0.15  # an Ackermann car creeps to turn towards a person further off its axis than this
+ACKERMANN_CREEP_M_S = 0.1
 NEAR_TOP_PX = 8.0  # shoulders this close to the frame's top: the person is nearer than the camera can range
 NEAR_BACK_OFF_M_S = 0.1
 MAX_PERSON_M_S = 1.5  # a walking person's speed at most (bounds the feed-forward)
@@ -198,8 +200,13 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         vx = self._v + max(-step, min(step, target - self._v))
         bearing = self._bearing or 0.0
         wz = max(-c.max_turn_rad_s, min(c.max_turn_rad_s, c.kp_bearing * bearing))
-        if self.robot.kind == "ackermann" and vx < 0:
-            wz = -wz  # backing up, the steering turns the nose the other way
+        if self.robot.kind == "ackermann":
+            # A car that steers turns only while it rolls: with the person off to a side, creep (forwards, or back
+            # when nearer than the set-point) so that it can face them.
+            if abs(bearing) > ACKERMANN_CREEP_BEARING_RAD and abs(vx) < ACKERMANN_CREEP_M_S:
+                vx = ACKERMANN_CREEP_M_S if d >= c.set_point_m else -ACKERMANN_CREEP_M_S
+            if vx < 0:
+                wz = -wz  # backing up, the steering turns the nose the other way
         return vx, wz
 
     def _vendor(self, d: float) -> tuple[float, float]:
