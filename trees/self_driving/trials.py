@@ -9,8 +9,9 @@ sign (right 50 %, go 35 %, none 15 %), the light's phase and its red and green t
 (brightness 0.8..1.15, pixel noise 0..3, blur 0..0.6 px).
 
 A red-light violation is the front bumper crossing the stop line while the light has been red for at least
-``AMBER_S`` (0.3 s: the time a car at the crosswalk's speed needs to see the change and stop); a crossing within
-that time of the change is an amber crossing, counted apart (``amber_crossings``).
+``AMBER_S`` (1 s: the course's light turns from green to red with no amber, and a car at the line needs time to see
+the change through the debounce and decide); a crossing within that time of the change is an amber crossing,
+counted apart (``amber_crossings``).
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ TRIAL_LIMIT_S = 240.0
 STALL_S = 20.0  # longer than any red phase: a car that stands this long has given up
 OFF_ROAD_S = 5.0  # a car with a wheel off the road this long, before any parking, has left the course
 JUNCTION_SIGNS = (("right", 0.5), ("go", 0.35), (None, 0.15))
-AMBER_S = 0.3  # a crossing within this long of the light turning red is an amber crossing (no time to stop)
+AMBER_S = 1.0  # a crossing within this long of the light turning red is an amber crossing (the course's light has no
+# amber phase; this is the time a car at the line, seeing the change late by the debounce, needs to decide and stop)
 RED_STOP_RANGE_M = 0.5  # a standstill on red with the bumper at most this far before the line is a red stop
 STOP_SETTLE_S = 0.3  # ... once it has lasted this long
 
