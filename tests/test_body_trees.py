@@ -415,6 +415,7 @@ def test_our_rule_sees_a_knee_raised_towards_the_camera_that_the_vendors_ratio_m
 
 def test_our_rule_judges_no_limb_of_a_body_partly_out_of_the_frame():
     from body_poses import pose as make
+
     from roverbt.perception.body.posture import raised_limbs_ours
 
     assert raised_limbs_ours(make("left_leg").points_px, 640) == (False, False, True, False)

@@ -20,24 +20,17 @@ from __future__ import annotations
 import py_trees
 
 from roverbt.actions.body import keys as body_keys
-from roverbt.actions.body.beeps import BeepOnEach
+from roverbt.actions.body.beeps import BeepOnEach, count_of
 from roverbt.actions.body.clothing import JudgeClothing
 from roverbt.actions.body.config import RULE_OPTION_HELP, RULES, ClothingControlConfig
 from roverbt.actions.servos import with_camera_raised
-from roverbt.common import keys
 from roverbt.modes import BuildContext, ModeSpec, RunOption
 from roverbt.trees.posture_control import create_posture_response_subtree
 
 
 def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
     config: ClothingControlConfig = ctx.config.clothing_control
-    reader = py_trees.blackboard.Client(name="Clothing calibrations")
-    reader.register_key(key=body_keys.CLOTHING.path, access=py_trees.common.Access.READ)
-
-    def calibrations() -> int:
-        obs = keys.read(reader, body_keys.CLOTHING)
-        return 0 if obs is None else obs.value.calibrations
-
+    calibrations = count_of(body_keys.CLOTHING, "calibrations")
     beep = py_trees.decorators.FailureIsSuccess(
         "Beep on calibration", BeepOnEach(ctx.robot, calibrations, config.calibrate_hz, config.calibrate_s,
                                           "Beep on calibration"))

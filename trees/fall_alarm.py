@@ -23,12 +23,11 @@ from __future__ import annotations
 import py_trees
 
 from roverbt.actions.body import keys as body_keys
-from roverbt.actions.body.beeps import BeepOnEach
+from roverbt.actions.body.beeps import BeepOnEach, count_of
 from roverbt.actions.body.config import RULE_OPTION_HELP, RULES, FallAlarmConfig
 from roverbt.actions.body.fall import JudgeFalls, SoundAlarmAndRock
 from roverbt.actions.chassis import StopChassis
 from roverbt.actions.servos import with_camera_raised
-from roverbt.common import keys
 from roverbt.common.camera_model import CameraModel
 from roverbt.common.camera_tilt import tilted
 from roverbt.common.clock import Clock
@@ -41,17 +40,10 @@ def create_fall_alarm_subtree(robot: Robot, clock: Clock, config: FallAlarmConfi
                               camera: CameraModel) -> py_trees.behaviour.Behaviour:
     """Judging falls and responding: the alarm first, then the re-arm beep, else standing still."""
     judge = JudgeFalls(config, camera, clock)
-    reader = py_trees.blackboard.Client(name="Fall alarm re-arms")
-    reader.register_key(key=body_keys.FALL.path, access=py_trees.common.Access.READ)
-
-    def rearms() -> int:
-        obs = keys.read(reader, body_keys.FALL)
-        return 0 if obs is None else obs.value.rearms
-
     respond = py_trees.composites.Selector("Respond", memory=False, children=[
         py_trees.composites.Sequence("Alarm", memory=False,
                                      children=[AlarmOwed(), SoundAlarmAndRock(robot, clock, config)]),
-        BeepOnEach(robot, rearms, config.rearm_hz, config.rearm_s, "Beep on re-arm"),
+        BeepOnEach(robot, count_of(body_keys.FALL, "rearms"), config.rearm_hz, config.rearm_s, "Beep on re-arm"),
         StopChassis(robot, "Stand still"),
     ])
     return py_trees.composites.Sequence("Judge and respond", memory=False, children=[judge, respond])

@@ -23,12 +23,11 @@ from __future__ import annotations
 import py_trees
 
 from roverbt.actions.body import keys as body_keys
-from roverbt.actions.body.beeps import BeepOnEach
+from roverbt.actions.body.beeps import BeepOnEach, count_of
 from roverbt.actions.body.config import RULE_OPTION_HELP, RULES, PostureControlConfig
 from roverbt.actions.body.posture import DriveLimbMove, JudgePostures
 from roverbt.actions.chassis import StopChassis
 from roverbt.actions.servos import with_camera_raised
-from roverbt.common import keys
 from roverbt.common.clock import Clock
 from roverbt.conditions.body import MoveOwed
 from roverbt.hardware.robot import Robot
@@ -38,17 +37,10 @@ from roverbt.modes import BuildContext, ModeSpec, RunOption
 def create_posture_response_subtree(robot: Robot, clock: Clock, config: PostureControlConfig,
                                     name: str = "Respond") -> py_trees.behaviour.Behaviour:
     """The responses to ``/body/posture``: a move owed first, then the re-arm beep, else standing still."""
-    reader = py_trees.blackboard.Client(name=f"{name}: re-arms")
-    reader.register_key(key=body_keys.POSTURE.path, access=py_trees.common.Access.READ)
-
-    def rearms() -> int:
-        obs = keys.read(reader, body_keys.POSTURE)
-        return 0 if obs is None else obs.value.rearms
-
     return py_trees.composites.Selector(name, memory=False, children=[
         py_trees.composites.Sequence("Move", memory=False,
                                      children=[MoveOwed(), DriveLimbMove(robot, clock, config)]),
-        BeepOnEach(robot, rearms, config.rearm_hz, config.rearm_s, "Beep on re-arm"),
+        BeepOnEach(robot, count_of(body_keys.POSTURE, "rearms"), config.rearm_hz, config.rearm_s, "Beep on re-arm"),
         StopChassis(robot, "Stand still"),
     ])
 

@@ -5,9 +5,22 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import py_trees
-from py_trees.common import Status
+from py_trees.common import Access, Status
 
+from roverbt.common import keys
 from roverbt.hardware.robot import Robot
+
+
+def count_of(key: keys.Key, field: str) -> Callable[[], int]:
+    """A reader of the count ``field`` of the state at ``key`` (0 while the key is unset), for :class:`BeepOnEach`."""
+    reader = py_trees.blackboard.Client(name=f"count of {field} at {key.path}")
+    reader.register_key(key=key.path, access=Access.READ)
+
+    def count() -> int:
+        obs = keys.read(reader, key)
+        return 0 if obs is None else int(getattr(obs.value, field))
+
+    return count
 
 
 class BeepOnEach(py_trees.behaviour.Behaviour):

@@ -44,7 +44,9 @@ from roverbt.tools.body_trials.postures import (
     UP_S,
     Raise,
     expected_pose,
+    fired_moves,
     raised_pose,
+    score_raises,
     spot_in_front,
 )
 from roverbt.tools.body_trials.scenarios import CAMERA_SETTLE_S, people_world, play, start_pose
@@ -143,15 +145,7 @@ class ClothingResult:
     wall_s: float
 
     def score(self) -> dict[str, int]:
-        correct = wrong = missed = 0
-        used: set[int] = set()
-        for r in self.scenario.raises:
-            answers = [i for i, (t, _) in enumerate(self.moves) if r.t <= t < r.until]
-            used.update(answers)
-            right = [i for i in answers if self.moves[i][1] == r.limb]
-            correct += bool(right)
-            missed += not right
-            wrong += len(answers) - min(1, len(right))
+        correct, wrong, missed, used = score_raises(self.scenario.raises, self.moves)
         other_moves = ignored = 0
         for r in self.scenario.other_raises:
             answers = [i for i, (t, _) in enumerate(self.moves) if r.t <= t < r.until]
@@ -197,14 +191,8 @@ def run_scenario(config: Config, chassis: str, scenario: ClothingScenario, seed:
 
     played = play("clothing-control", config, chassis, [scenario.controller, scenario.other], scenario.duration_s,
                   seed, watch=(body_keys.POSTURE, body_keys.CLOTHING), on_tick=on_tick)
-    moves, last, calibrated = [], 0, False
-    for sample in played.samples:
-        watch = sample.states.get(body_keys.POSTURE.path)
-        if watch is not None and watch.moves > last:
-            moves.append((sample.t, watch.limb))
-            last = watch.moves
-        clothing = sample.states.get(body_keys.CLOTHING.path)
-        calibrated = calibrated or (clothing is not None and clothing.calibrations > 0)
+    moves = fired_moves(played.states(body_keys.POSTURE))
+    calibrated = any(c is not None and c.calibrations > 0 for _, c in played.states(body_keys.CLOTHING))
     return ClothingResult(scenario, moves, calibrated, int(swaps["frames"]), time.perf_counter() - started)
 
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from roverbt.actions.body import keys as body_keys
 from roverbt.actions.body.config import PostureControlConfig
-from roverbt.actions.body.posture import limb_move
+from roverbt.actions.body.posture import PostureWatch, limb_move
 from roverbt.common.geometry import compose
 from roverbt.config import Config
 from roverbt.modes import TrialReport, TrialRequest
@@ -112,6 +112,35 @@ def scenarios(config: Config, chassis: str, n: int, seed: int,
     return out
 
 
+def score_raises(raises: tuple[Raise, ...], moves: list[tuple[float, str]]) -> tuple[int, int, int, set[int]]:
+    """Matches ``moves`` ((when fired, limb)) to the ``raises`` they answer (fired in a raise's window).
+
+    Returns:
+        (correct: raises answered by a move of their limb, wrong: further or other moves in their windows,
+        missed: raises no move of their limb answered, the indices of the moves in some raise's window).
+    """
+    correct = wrong = missed = 0
+    used: set[int] = set()
+    for r in raises:
+        answers = [i for i, (t, _) in enumerate(moves) if r.t <= t < r.until]
+        used.update(answers)
+        right = [i for i in answers if moves[i][1] == r.limb]
+        correct += bool(right)
+        missed += not right
+        wrong += len(answers) - min(1, len(right))
+    return correct, wrong, missed, used
+
+
+def fired_moves(states: list[tuple[float, PostureWatch | None]]) -> list[tuple[float, str]]:
+    """(when, limb) of each move fired, from the ``/body/posture`` states recorded per tick."""
+    moves, last = [], 0
+    for t, watch in states:
+        if watch is not None and watch.moves > last:
+            moves.append((t, watch.limb))
+            last = watch.moves
+    return moves
+
+
 @dataclass
 class PostureResult:
     scenario: PostureScenario
@@ -120,15 +149,7 @@ class PostureResult:
     wall_s: float
 
     def score(self) -> dict[str, int]:
-        correct = wrong = missed = 0
-        used = set()
-        for r in self.scenario.raises:
-            answers = [i for i, (t, _) in enumerate(self.moves) if r.t <= t < r.until]
-            used.update(answers)
-            right = [i for i in answers if self.moves[i][1] == r.limb]
-            correct += 1 if right else 0
-            missed += 0 if right else 1
-            wrong += len(answers) - min(1, len(right))
+        correct, wrong, missed, used = score_raises(self.scenario.raises, self.moves)
         wrong += len(self.moves) - len(used)
         return {"gestures": len(self.scenario.raises), "correct": correct, "wrong": wrong, "missed": missed}
 
@@ -137,11 +158,7 @@ def run_scenario(config: Config, chassis: str, scenario: PostureScenario, seed: 
                  mode: str = "posture-control") -> PostureResult:
     started = time.perf_counter()
     played = play(mode, config, chassis, [scenario.person], scenario.duration_s, seed, watch=(body_keys.POSTURE,))
-    moves, last = [], 0
-    for t, watch in played.states(body_keys.POSTURE):
-        if watch is not None and watch.moves > last:
-            moves.append((t, watch.limb))
-            last = watch.moves
+    moves = fired_moves(played.states(body_keys.POSTURE))
     section = getattr(played.runner.config, mode.replace("-", "_"))
     beeps = [b for b in played.beeps
              if b.frequency_hz == section.rearm_hz and abs(b.duration_s - section.rearm_s) < 1e-6]
