@@ -205,3 +205,39 @@ def test_a_replan_that_fails_to_plan_ends_with_its_own_failure_not_another_repla
     assert h.tick() == py_trees.common.Status.RUNNING  # off the plan: re-plan
     assert h.tick() == py_trees.common.Status.FAILURE  # the re-plan's own failure passes through
     assert h.root.replans == 1 and _read(parking_keys.PARKING_RESULT) is None
+
+
+def test_the_drive_to_the_manoeuvre_start_gives_up_when_the_car_makes_no_progress():
+    from roverbt.actions.parking.slot import ReachManoeuvreStart
+    from roverbt.common.course import load_course
+    from roverbt.testing import lane_estimate
+
+    prior = load_course(None).slot_prior("parallel")
+    mode = ModeSpec("reach", "test", lambda ctx: ReachManoeuvreStart(ctx.config.parking, prior, ctx.clock))
+    h = TreeHarness(mode)
+    h.set(parking_keys.PARKING_SIGN, (0.5, 0.4))
+    # The lane is seen for a second, then lost; the car (held stopped by the lane follower) never moves.
+    h.tick(n=30, before=lambda h: (h.set(keys.LANE, lane_estimate(seen_at=h.now)), h.set(keys.ODOMETRY, STOP)))
+    assert h.status == py_trees.common.Status.RUNNING
+    while h.status == py_trees.common.Status.RUNNING and h.now < 30.0:
+        h.tick(before=lambda h: (h.set(keys.LANE, lane_estimate(None, seen_at=1.0)), h.set(keys.ODOMETRY, STOP)))
+    assert h.status == py_trees.common.Status.FAILURE
+    assert h.now == pytest.approx(h.config.parking.approach_stall_s, abs=0.1)
+    assert "no progress" in h.root.feedback_message
+
+
+def test_parking_follows_the_road_edge_where_a_bay_marking_shows_a_second_line():
+    import dataclasses
+
+    from roverbt.testing import lane_estimate
+
+    h = TreeHarness("parking")
+    road = lane_estimate(0.18, 0.0, seen_at=0.0)
+    marking = lane_estimate(-0.6, 60.0, seen_at=0.0)
+    # Each band sees the road's edge (left) and a bay marking (right); the marking is the larger blob.
+    both = dataclasses.replace(marking, candidates_m=tuple((r[0], m[0]) for r, m in zip(road.candidates_m,
+                                                                                          marking.candidates_m)))
+    h.tick(n=5, before=lambda h: (h.set(keys.LANE, dataclasses.replace(both, last_seen=h.now)),
+                                  h.set(keys.ODOMETRY, STOP)))
+    v, _, wz = h.last_command
+    assert v > 0 and abs(wz) < 0.1, "the car drives on along the road instead of turning onto the marking"

@@ -19,6 +19,8 @@ class ParkingConfig:
         parallel_approach_m: the manoeuvre into the parallel bay starts this far before its centre.
         perpendicular_approach_m: the same for the perpendicular slot.
         road_direction_ticks: lane observations averaged for the road's direction at the slot.
+        approach_stall_s: give up parking (and stop) when the car comes no nearer to the manoeuvre start for
+            this long (the lane follower has lost the line).
         plan_cap_s: wall-time cap of one planner solve.
         plan_wait_s: in lockstep runs, how long a tick waits for a plan before going on without it (so a
             run's result does not depend on the host's speed); real-time runs never wait.
@@ -36,6 +38,7 @@ class ParkingConfig:
     parallel_approach_m: float = 1.2
     perpendicular_approach_m: float = 1.0
     road_direction_ticks: int = 10
+    approach_stall_s: float = 5.0
     plan_cap_s: float = 1.5
     plan_wait_s: float = 10.0
     replan_error_m: float = 0.06

@@ -13,6 +13,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+from roverbt.actions.lane_following import LineChoice
 from roverbt.actions.odometry import OdometryHistory
 from roverbt.actions.parking import keys as parking_keys
 from roverbt.actions.parking.config import ParkingConfig
@@ -24,6 +25,7 @@ from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
 
 MAX_ODOMETRY_LAG_S = 0.05  # a sighting is placed by an odometry pose at most this far from its frame's time
+PROGRESS_M = 0.02  # the car counts as nearing the manoeuvre start when it gains this much
 
 
 class LocateParkSign(py_trees.behaviour.Behaviour):
@@ -78,12 +80,19 @@ class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
 
     The road's direction at the slot is the car's odometry heading plus the lane's heading, averaged
     over the last lane observations (the car is on the straight beside the slot by then).
+
+    FAILURE when the car has come no nearer to the start for ``config.approach_stall_s`` (the lane follower
+    beside it has lost the line and holds the car stopped): the parking gives up instead of waiting forever.
+
+    Args:
+        approach_m: where the manoeuvre starts, before the slot's centre (None: the config's for the slot kind).
+        choice: the line the lane follower beside it follows, so the road's direction is measured along it.
     """
 
-    def __init__(self, config: ParkingConfig, prior: SlotPrior, approach_m: float | None = None,
-                 name: str = "Reach manoeuvre start") -> None:
+    def __init__(self, config: ParkingConfig, prior: SlotPrior, clock: Clock, approach_m: float | None = None,
+                 choice: LineChoice | None = None, name: str = "Reach manoeuvre start") -> None:
         super().__init__(name)
-        self.config = config
+        self.config, self.clock, self.choice = config, clock, choice
         self.offset = prior.from_sign
         default = config.parallel_approach_m if prior.kind == "parallel" else config.perpendicular_approach_m
         self.approach = default if approach_m is None else approach_m
@@ -92,25 +101,43 @@ class ReachManoeuvreStart(py_trees.behaviour.Behaviour):
             self.bb.register_key(key=key.path, access=Access.READ)
         self.bb.register_key(key=parking_keys.PARKING_SLOT.path, access=Access.WRITE)
         self._headings: list[float] = []
+        self._best = math.inf
+        self._best_at = 0.0
 
     def initialise(self) -> None:
         self._headings = []
+        self._best = math.inf
+        self._best_at = self.clock.now()
+
+    def _stalled(self, to_go: float | None) -> bool:
+        """Whether the car has come no nearer (by ``PROGRESS_M``) to the start for the stall time."""
+        now = self.clock.now()
+        if to_go is not None and to_go < self._best - PROGRESS_M:
+            self._best, self._best_at = to_go, now
+        return now - self._best_at >= self.config.approach_stall_s
 
     def update(self) -> Status:
         foot, odom, lane = (keys.read(self.bb, k) for k in (parking_keys.PARKING_SIGN, keys.ODOMETRY, keys.LANE))
         if foot is None or odom is None:
             self.feedback_message = "no sign position or odometry"
             return Status.FAILURE
-        if lane is not None and lane.value.found:
-            self._headings.append(odom.value[2] + lane.value.heading_rad)
+        estimate = None if lane is None else lane.value
+        if estimate is not None and self.choice is not None:
+            estimate = self.choice.select(estimate)
+        if estimate is not None and estimate.found:
+            self._headings.append(odom.value[2] + estimate.heading_rad)
             self._headings = self._headings[-self.config.road_direction_ticks:]
-        if not self._headings:
-            return Status.RUNNING
-        road = math.atan2(np.mean(np.sin(self._headings)), np.mean(np.cos(self._headings)))
-        along = math.cos(road) * (odom.value[0] - foot.value[0]) + math.sin(road) * (odom.value[1] - foot.value[1])
-        to_go = self.offset[0] - self.approach - along
-        self.feedback_message = f"{to_go:+.2f} m to the manoeuvre start"
-        if to_go > 0 or len(self._headings) < self.config.road_direction_ticks:
+        to_go = None
+        if self._headings:
+            road = math.atan2(np.mean(np.sin(self._headings)), np.mean(np.cos(self._headings)))
+            along = math.cos(road) * (odom.value[0] - foot.value[0]) + math.sin(road) * (odom.value[1] - foot.value[1])
+            to_go = self.offset[0] - self.approach - along
+            self.feedback_message = f"{to_go:+.2f} m to the manoeuvre start"
+        if self._stalled(to_go):
+            self.feedback_message = (f"no progress to the manoeuvre start for {self.config.approach_stall_s:.0f} s "
+                                     "(lane lost?): give up")
+            return Status.FAILURE
+        if to_go is None or to_go > 0 or len(self._headings) < self.config.road_direction_ticks:
             return Status.RUNNING
         slot = compose((foot.value[0], foot.value[1], road), (self.offset[0], self.offset[1], 0.0))
         self.bb.set(parking_keys.PARKING_SLOT.path, Stamped(slot, odom.stamp), overwrite=True)

@@ -14,7 +14,7 @@ import py_trees
 from py_trees.common import ParallelPolicy
 
 from roverbt.actions.chassis import StopChassis
-from roverbt.actions.lane_following import LaneKeepingConfig
+from roverbt.actions.lane_following import LaneKeepingConfig, LineChoice
 from roverbt.actions.parking.config import ParkingConfig
 from roverbt.actions.parking.manoeuvre import RecordParkingResult, create_planned_manoeuvre_subtree
 from roverbt.actions.parking.slot import LocateParkSign, ReachManoeuvreStart, SettleStopped
@@ -36,11 +36,11 @@ def shared_planner(chassis: str, slot: str, cap_s: float, course_map: str | None
     return planner_for(chassis, scene_for(load_course(course_map).slot_prior(slot)), cap_s)
 
 
-def _while_following_lane(name: str, robot: Robot, lane: LaneKeepingConfig, clock: Clock,
+def _while_following_lane(name: str, robot: Robot, lane: LaneKeepingConfig, clock: Clock, choice: LineChoice,
                           task: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour:
     """Runs ``task`` while the car follows the lane; done when ``task`` is."""
     return py_trees.composites.Parallel(name, policy=ParallelPolicy.SuccessOnSelected([task]), children=[
-        create_lane_keeping_subtree(robot, lane, clock), task])
+        create_lane_keeping_subtree(robot, lane, clock, choice), task])
 
 
 def create_parking_subtree(ctx: BuildContext, baseline: str | None = None,
@@ -74,10 +74,12 @@ def create_parking_subtree(ctx: BuildContext, baseline: str | None = None,
         manoeuvre = create_planned_manoeuvre_subtree(robot, clock, pc, service, scene,
                                                      pc.plan_wait_s if ctx.lockstep else None)
         approach = None
+    # The road's own edge line, where the bay's markings or a branch show a second line beside it.
+    choice = LineChoice("left")
     return py_trees.composites.Sequence("Park", memory=True, children=[
-        _while_following_lane("Find the park sign", robot, slow, clock, LocateParkSign(pc)),
-        _while_following_lane("Drive to the manoeuvre start", robot, slow, clock,
-                              ReachManoeuvreStart(pc, prior, approach)),
+        _while_following_lane("Find the park sign", robot, slow, clock, choice, LocateParkSign(pc)),
+        _while_following_lane("Drive to the manoeuvre start", robot, slow, clock, choice,
+                              ReachManoeuvreStart(pc, prior, clock, approach, choice)),
         SettleStopped(robot, clock),
         manoeuvre,
     ])
