@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass
 
 CHASSIS_TYPES = ("mecanum", "ackermann", "tank")
+# The vendor image names the chassis in the MACHINE_TYPE environment variable.
+MACHINE_TYPES = {"JetRover_Mecanum": "mecanum", "JetRover_Acker": "ackermann", "JetRover_Tank": "tank"}
 
 
 @dataclass(frozen=True)
@@ -60,3 +62,18 @@ def geometry(kind: str) -> ChassisGeometry:
         return GEOMETRY[kind]
     except KeyError:
         raise ValueError(f"unknown chassis {kind!r}; choose one of {', '.join(CHASSIS_TYPES)}") from None
+
+
+def chassis_from_machine_type(value: str | None) -> str:
+    """The chassis type a ``MACHINE_TYPE`` value names (unset or empty: mecanum).
+
+    Raises:
+        ValueError: a value that is not one of the JetRover chassis.
+    """
+    if not value:
+        return "mecanum"
+    try:
+        return MACHINE_TYPES[value]
+    except KeyError:
+        raise ValueError(f"MACHINE_TYPE={value!r} is not a JetRover chassis ({', '.join(MACHINE_TYPES)}): fix it, "
+                         "or give --chassis") from None

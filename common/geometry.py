@@ -64,3 +64,16 @@ def relative(base: Pose, pose: Pose) -> Pose:
 
 def wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def integrate_twist(pose: Pose, twist: tuple[float, float, float], dt: float) -> Pose:
+    """The pose after driving at the constant body twist (vx, vy, wz) for ``dt`` from ``pose``: the exact arc."""
+    vx, vy, wz = twist
+    x, y, yaw = pose
+    if abs(wz) < 1e-9:
+        c, s = math.cos(yaw), math.sin(yaw)
+        return x + (vx * c - vy * s) * dt, y + (vx * s + vy * c) * dt, yaw
+    yaw2 = yaw + wz * dt
+    dx = (vx * (math.sin(yaw2) - math.sin(yaw)) + vy * (math.cos(yaw2) - math.cos(yaw))) / wz
+    dy = (vx * (math.cos(yaw) - math.cos(yaw2)) + vy * (math.sin(yaw2) - math.sin(yaw))) / wz
+    return x + dx, y + dy, yaw2

@@ -18,6 +18,11 @@ class BackendError(ValueError):
     """A backend that cannot be opened as asked; the message says why and what to do."""
 
 
+class ChassisUnreachableError(RuntimeError):
+    """The run ended because the link to the chassis is gone: no stop could be sent (its last set-point may
+    still hold)."""
+
+
 @dataclass(frozen=True)
 class BackendRequest:
     """What a run asks of a backend.
@@ -29,6 +34,7 @@ class BackendRequest:
         camera: a camera index or video file given with ``--camera``, or None.
         now: the run's clock.
         echo: print the commands sent (backends that only record them).
+        port: the device a backend on a serial port opens (None: the configured one).
     """
 
     chassis: str
@@ -37,6 +43,7 @@ class BackendRequest:
     camera: str | None
     now: Callable[[], float]
     echo: bool = False
+    port: str | None = None
 
 
 @dataclass

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -13,6 +14,7 @@ import py_trees
 import yaml
 
 from roverbt.backends import available_backends
+from roverbt.cli_board import BoardUsageError, add_board_parser, cmd_board
 from roverbt.cli_detector import (
     InputError,
     add_dataset_parser,
@@ -22,11 +24,11 @@ from roverbt.cli_detector import (
     cmd_eval_detector,
 )
 from roverbt.cli_see import add_see_parser, cmd_see
-from roverbt.common.chassis_geometry import CHASSIS_TYPES
+from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_from_machine_type
 from roverbt.common.clock import SimClock, WallClock
 from roverbt.common.course import CourseError, builtin_courses
 from roverbt.config import Config, ConfigError, load_config
-from roverbt.hardware.backends import BackendError, BackendRequest
+from roverbt.hardware.backends import BackendError, BackendRequest, ChassisUnreachableError
 from roverbt.hardware.none import RecordingChassis
 from roverbt.hardware.robot import MissingDeviceError, Robot
 from roverbt.hardware.video_camera import CameraOpenError
@@ -51,7 +53,7 @@ from roverbt.workers import UnknownWorkerError
 
 USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, UnknownWorkerError, RecorderError,
                 CameraOpenError, ModelError, DatasetError, InputError, PluginError, BackendError, MissingDeviceError,
-                ModeOptionError)
+                ModeOptionError, BoardUsageError)
 
 
 class UsageError(ValueError):
@@ -101,7 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a mode (simulator by default)")
     run.add_argument("mode")
-    run.add_argument("--chassis", choices=CHASSIS_TYPES, default="mecanum")
+    run.add_argument("--chassis", choices=CHASSIS_TYPES,
+                     help="chassis type (default: from MACHINE_TYPE as on the vendor's image, else mecanum)")
     limit = run.add_mutually_exclusive_group()
     limit.add_argument("--laps", type=_int_at_least(1), help="stop after N laps (default: 1 in the simulator)")
     limit.add_argument("--ticks", type=_int_at_least(1), help="stop after N ticks")
@@ -118,7 +121,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "controller reads its prior from: a file, or a built-in course "
                                                     f"({', '.join(builtin_courses())}); default: the mode's own")
     run.add_argument("--backend", choices=tuple(available_backends()),
-                     help="what the commands drive: sim (default) or none (with --camera: printed, not sent)")
+                     help="what the commands drive: sim (default), serial (the robot's board) or none (with "
+                          "--camera: printed, not sent)")
+    run.add_argument("--port", metavar="DEVICE",
+                     help="serial backend: the board's port (default from the config: /dev/rrc)")
     run.add_argument("--realtime", action="store_true",
                      help="run the simulator in wall-clock time with camera and worker threads")
     run.add_argument("--camera", metavar="SOURCE",
@@ -146,6 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_dataset_parser(sub, _int_at_least)
     add_detector_parsers(sub, _int_at_least)
     add_see_parser(sub, _int_at_least)
+    add_board_parser(sub, _positive_float)
     return parser
 
 
@@ -230,6 +237,13 @@ def _print_summary(summary: dict[str, Any]) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
+    if args.chassis is None:
+        try:
+            args.chassis = chassis_from_machine_type(os.environ.get("MACHINE_TYPE"))
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    if args.port is not None and args.backend != "serial":
+        raise UsageError("--port is for --backend serial: add --backend serial, or drop --port")
     if args.trials is None and mode.trials is not None and not (
             args.laps or args.ticks or args.duration or args.realtime or args.camera or args.backend or args.record):
         args.trials = 1  # a mode with trials runs one when no other kind of run is asked for
@@ -307,14 +321,15 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
     spec = available_backends()[backend]
     recorder = Recorder(args.record) if args.record else None  # a bad path fails before the backend opens
     opened = spec.open(BackendRequest(args.chassis, config, args.seed, args.camera, clock.now,
-                                      echo=not (show_view or args.json)))
+                                      echo=not (show_view or args.json), port=args.port))
     try:
         if opened.camera is None:
             raise BackendError(f"the {backend} backend has no camera: give --camera INDEX_OR_VIDEO")
         watchdog = ChassisWatchdog(opened.devices["chassis"], clock.now, config.safety.watchdog_timeout_s)
         robot = Robot.from_devices(watchdog, args.chassis, opened.devices)
         session = TreeSession(mode, robot, config, clock, options, backend=backend)
-        runner = RealtimeRunner(session, opened.camera, watchdog, config.runner.tick_hz, clock.now)
+        runner = RealtimeRunner(session, opened.camera, watchdog, config.runner.tick_hz, clock.now,
+                                config.safety.camera_timeout_s, config.safety.watchdog_period_s)
         view = None
         if show_view:
             from roverbt.view import LiveView
@@ -376,6 +391,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_eval_detector(args)
         if args.command == "see":
             return cmd_see(args)
+        if args.command == "board":
+            return cmd_board(args)
         return cmd_run(args)
     except (UsageError, *USAGE_ERRORS) as exc:
         print(f"roverbt: error: {exc}", file=sys.stderr)
@@ -383,6 +400,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("roverbt: interrupted; the chassis was stopped", file=sys.stderr)
         return 130
+    except ChassisUnreachableError as exc:
+        print(f"roverbt: run failed: {exc}", file=sys.stderr)
+        return 1
     except Exception as exc:  # noqa: BLE001 - report in one line; the runners already stopped the chassis
         print(f"roverbt: run failed, the chassis was stopped: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1

@@ -1,6 +1,6 @@
 """The configuration: every tunable, in sections of documented defaults; a YAML file may override any of them.
 
-The frame's own sections are here (camera, course, safety, sim, runner); each registered worker and mode
+The frame's own sections are here (camera, course, safety, sim, runner, serial); each registered worker and mode
 adds the sections it declares (``lane``, ``detector``, ``park_sign``, ``lane_keeping``, ``parking``, ...),
 so ``roverbt config`` shows every one of them. Override file layout mirrors the sections, e.g.::
 
@@ -22,6 +22,7 @@ from typing import Any
 import yaml
 
 from roverbt.common.camera_model import CameraModel
+from roverbt.hardware.serial.config import SerialConfig
 
 
 class ConfigError(ValueError):
@@ -33,10 +34,16 @@ class SafetyConfig:
     """Host-side safety.
 
     Attributes:
-        watchdog_timeout_s: the chassis is stopped when no command arrived for this long (the board has none).
+        watchdog_timeout_s: the chassis is stopped when no command arrived for this long (the board has none):
+            with ``watchdog_period_s`` the stop goes out within 0.1 s of the last tick when the tree stalls.
+        watchdog_period_s: how often the watchdog looks, in real-time runs.
+        camera_timeout_s: a real-time run ends, the chassis stopped, when the camera that was delivering frames
+            gives none for this long (frozen or unplugged); the stop goes out at the first tick after it.
     """
 
-    watchdog_timeout_s: float = 0.3
+    watchdog_timeout_s: float = 0.08
+    watchdog_period_s: float = 0.01
+    camera_timeout_s: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -89,7 +96,7 @@ class CourseConfig:
 
 
 FRAME_SECTIONS: dict[str, type] = {"camera": CameraModel, "course": CourseConfig, "safety": SafetyConfig,
-                                   "sim": SimConfig, "runner": RunnerConfig}
+                                   "sim": SimConfig, "runner": RunnerConfig, "serial": SerialConfig}
 
 
 def section_types() -> dict[str, type]:

@@ -10,6 +10,7 @@ from typing import Any
 from roverbt.common.clock import SimClock
 from roverbt.common.course import CourseMap, load_course
 from roverbt.config import Config
+from roverbt.hardware.protocols import Chassis
 from roverbt.hardware.robot import Robot
 from roverbt.hardware.sim.backend import SimCar
 from roverbt.hardware.sim.renderer import RenderOptions
@@ -40,11 +41,16 @@ class LockstepRunner:
         options: the mode's extra run options by dest.
         stall_s: the run ends once the car has stood still this long (None: never; default: the mode's; a trial
             runner whose car waits, at a red light say, gives a longer one).
+        drive: the chassis interface the tree drives (default: the simulated car's own), e.g. a real backend's
+            chassis talking to a board emulator.
+        before_world_step: called with the car after each tick, before the world steps (sets the car's chassis
+            command from wherever ``drive`` sent it).
     """
 
     def __init__(self, mode: ModeSpec, config: Config, chassis: str = "mecanum", seed: int = 0,
                  start: tuple[float, float, float] | None = None, world: CourseMap | None = None,
-                 options: dict[str, Any] | None = None, stall_s: float | None | str = "mode") -> None:
+                 options: dict[str, Any] | None = None, stall_s: float | None | str = "mode",
+                 drive: Chassis | None = None, before_world_step: Callable[[SimCar], None] | None = None) -> None:
         self.config = config
         self.stall_s = mode.stall_s if stall_s == "mode" else stall_s
         self.mode = mode
@@ -54,7 +60,8 @@ class LockstepRunner:
         self.car = SimCar(world or load_course(config.course.map), chassis, config.camera, seed, render,
                           texture_m_per_px=sim.texture_m_per_px, start=start, odometry_drift=sim.odometry_drift)
         self.clock = SimClock()
-        self.watchdog = ChassisWatchdog(self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)
+        self.watchdog = ChassisWatchdog(drive or self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)
+        self.before_world_step = before_world_step
         self.robot = Robot.from_devices(self.watchdog, chassis, self.car.devices())
         self.session = TreeSession(mode, self.robot, config, self.clock, options, lockstep=True, backend="sim")
         self.ticks = 0
@@ -69,6 +76,8 @@ class LockstepRunner:
         self.session.sense(stamp)
         self.session.tick()
         self.watchdog.check()
+        if self.before_world_step is not None:
+            self.before_world_step(self.car)
         self.car.step(self.config.sim.dt_s, self.config.sim.substeps)
         self.clock.advance(self.config.sim.dt_s)
         self.ticks += 1

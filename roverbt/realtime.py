@@ -1,9 +1,9 @@
 """Real-time runs: a camera thread, one thread per perception worker (newest frame only, at the worker's rate),
 sensors read before each tick, a fixed-rate tick loop.
 
-Whatever ends the run (the duration, Ctrl-C / SIGTERM, a dead worker, an exception in the tick loop),
-the chassis is stopped before :meth:`RealtimeRunner.run` returns or raises. A watchdog thread also
-stops it if the tick loop stalls and commands stop coming.
+Whatever ends the run (the duration, Ctrl-C / SIGTERM, a dead worker, a frozen camera, a backend thread's
+failure, an exception in the tick loop), the chassis is stopped before :meth:`RealtimeRunner.run` returns or
+raises. A watchdog thread also stops it if the tick loop stalls and commands stop coming.
 """
 
 from __future__ import annotations
@@ -15,13 +15,15 @@ from typing import Any
 
 import numpy as np
 
+from roverbt.hardware.backends import ChassisUnreachableError
 from roverbt.hardware.protocols import Camera
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog, WatchdogThread
 
 
 class WorkerDiedError(RuntimeError):
-    """A camera or perception thread stopped with an error; the run was ended and the chassis stopped."""
+    """A camera or perception thread stopped with an error, or the camera froze; the run was ended and the
+    chassis stopped."""
 
 
 class LatestFrame:
@@ -56,17 +58,24 @@ class RealtimeRunner:
         watchdog: the chassis watchdog wrapping the real chassis.
         tick_hz: tick rate.
         now: the clock the session's behaviours use (wall time).
+        camera_timeout_s: end the run when the camera, once it delivered, gives no frame for this long (None: never).
+        watchdog_period_s: how often the watchdog thread looks.
     """
 
     def __init__(self, session: TreeSession, camera: Camera, watchdog: ChassisWatchdog, tick_hz: float,
-                 now: Callable[[], float]) -> None:
+                 now: Callable[[], float], camera_timeout_s: float | None = None,
+                 watchdog_period_s: float = 0.01) -> None:
         self.session = session
         self.camera = camera
         self.watchdog = watchdog
         self.period = 1.0 / tick_hz
         self.now = now
+        self.camera_timeout_s = camera_timeout_s
+        self.watchdog_period_s = watchdog_period_s
         self.stop_event = threading.Event()
         self.errors: list[str] = []
+        self.unreachable: ChassisUnreachableError | None = None
+        self.last_frame_at: float | None = None
         self.ticks = 0
         self.frames = 0
         self.worker_results = 0
@@ -79,6 +88,8 @@ class RealtimeRunner:
             try:
                 body()
             except Exception as exc:  # noqa: BLE001 - any failure must end the run with the chassis stopped
+                if isinstance(exc, ChassisUnreachableError):
+                    self.unreachable = exc
                 self.errors.append(f"{name}: {type(exc).__name__}: {exc}")
                 self.watchdog.stop()
                 self.stop_event.set()
@@ -96,6 +107,7 @@ class RealtimeRunner:
                 self.skipped_frames += 1
                 continue
             self.frames += 1
+            self.last_frame_at = time.monotonic()
             for slot in self._slots:
                 slot.put(frame, stamp)
 
@@ -124,7 +136,7 @@ class RealtimeRunner:
             t = threading.Thread(target=self._guard(name, body), name=name, daemon=True)
             t.start()
             self._threads.append(t)
-        wd = WatchdogThread(self.watchdog, self.stop_event)
+        wd = WatchdogThread(self.watchdog, self.stop_event, self.watchdog_period_s)
         wd.start()
         self._threads.append(wd)
 
@@ -139,6 +151,8 @@ class RealtimeRunner:
             next_tick = time.monotonic()
             while not self.stop_event.is_set():
                 if duration_s is not None and time.monotonic() - started >= duration_s:
+                    break
+                if self._camera_frozen():
                     break
                 self.session.sense(self.now())
                 self.session.tick()
@@ -161,11 +175,26 @@ class RealtimeRunner:
                     t.join(timeout=1.0)
                 self.camera.close()
                 self.wall_seconds = time.monotonic() - started
+        if self.unreachable is not None:
+            raise self.unreachable
         if self.errors:
             raise WorkerDiedError("; ".join(self.errors))
         return {"ticks": self.ticks, "frames": self.frames, "worker_results": self.worker_results,
                 "skipped_frames": self.skipped_frames, "wall_seconds": round(self.wall_seconds, 3),
                 "watchdog_trips": self.watchdog.trips}
+
+
+    def _camera_frozen(self) -> bool:
+        """Stops the chassis and records why when the camera has given no frame for too long."""
+        last = self.last_frame_at
+        if self.camera_timeout_s is None or last is None:
+            return False
+        silent = time.monotonic() - last
+        if silent <= self.camera_timeout_s:
+            return False
+        self.watchdog.stop()
+        self.errors.append(f"camera: no new frame for {silent:.2f} s (frozen or unplugged?)")
+        return True
 
 
 def _valid_frame(frame: Any) -> bool:

@@ -235,8 +235,8 @@ def test_parking_follows_the_road_edge_where_a_bay_marking_shows_a_second_line()
     road = lane_estimate(0.18, 0.0, seen_at=0.0)
     marking = lane_estimate(-0.6, 60.0, seen_at=0.0)
     # Each band sees the road's edge (left) and a bay marking (right); the marking is the larger blob.
-    both = dataclasses.replace(marking, candidates_m=tuple((r[0], m[0]) for r, m in zip(road.candidates_m,
-                                                                                          marking.candidates_m)))
+    bands = zip(road.candidates_m, marking.candidates_m, strict=True)
+    both = dataclasses.replace(marking, candidates_m=tuple((r[0], m[0]) for r, m in bands))
     h.tick(n=5, before=lambda h: (h.set(keys.LANE, dataclasses.replace(both, last_seen=h.now)),
                                   h.set(keys.ODOMETRY, STOP)))
     v, _, wz = h.last_command
