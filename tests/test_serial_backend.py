@@ -16,7 +16,7 @@ from roverbt.hardware.serial.backend import connect
 from roverbt.hardware.serial.config import SerialConfig
 from roverbt.hardware.serial.devices import CommandedOdometry, SerialBuzzer, SerialChassis, SerialImu, SerialServos
 from roverbt.hardware.serial.emulator import BoardEmulator
-from roverbt.hardware.serial.link import BoardOpenError, SerialLink
+from roverbt.hardware.serial.link import BoardOpenError, SerialLink, open_error_message
 from roverbt.hardware.serial.wheels import chassis_velocity, steering_position, wheel_command
 
 
@@ -208,6 +208,19 @@ def test_a_port_without_permission_says_to_join_dialout(tmp_path):
         connect(str(path), SerialConfig())
 
 
+def test_open_errors_say_what_to_do():
+    import errno
+
+    import serial
+
+    def message(code: int) -> str:
+        return open_error_message("/dev/rrc", serial.SerialException(code, f"could not open port /dev/rrc: {code}"))
+
+    assert "add your user to the dialout group" in message(errno.EACCES)
+    assert "in use by another program" in message(errno.EBUSY)
+    assert "is the board plugged in" in message(errno.ENOENT)
+
+
 # -- roverbt board ---------------------------------------------------------------------------------------------
 def test_board_info_prints_battery_and_imu(board, capsys):
     assert main(["board", "info", "--port", board.port, "--seconds", "1.1"]) == 0  # a battery report a second
@@ -240,11 +253,20 @@ def test_board_wheel_test_will_not_start_unasked_without_a_terminal(board, capsy
 
 
 @pytest.mark.parametrize("argv", [["board", "info", "--port", "/nonexistent/rrc"],
-                                  ["board", "beep", "--port", "/nonexistent/rrc"]])
-def test_board_commands_on_a_bad_port_exit_2_with_one_line(argv, capsys):
+                                  ["board", "beep", "--port", "/nonexistent/rrc"],
+                                  ["run", "lane-keeping", "--backend", "serial", "--port", "/nonexistent/rrc"]])
+def test_a_bad_port_exits_2_with_one_line(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("roverbt: error: no serial port at /nonexistent/rrc") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("fault, message", [("silent", "does not answer"), ("garbage", "not the board's frames")])
+def test_a_port_where_no_board_answers_exits_2_with_one_line(board, fault, message, capsys):
+    board.set_fault(fault)
+    assert main(["board", "info", "--port", board.port]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("roverbt: error: ") and message in err and err.count("\n") == 1
 
 
 def test_run_refuses_a_port_without_the_serial_backend(capsys):
