@@ -49,6 +49,7 @@ from roverbt.perception.yolo_dataset import DatasetError
 from roverbt.plugins import PluginError
 from roverbt.recorder import Recorder, RecorderError
 from roverbt.session import TreeSession, blackboard_snapshot
+from roverbt.telemetry import tick_record
 from roverbt.workers import UnknownWorkerError
 
 USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, UnknownWorkerError, RecorderError,
@@ -213,14 +214,6 @@ def cmd_config() -> int:
     return 0
 
 
-def _tick_record(tick: int, t: float, session, command, truth: dict[str, Any] | None) -> dict[str, Any]:
-    record = {"tick": tick, "t": round(t, 4), "tip": session.tip_name(), "statuses": session.statuses(),
-              "blackboard": blackboard_snapshot(), "command": [round(c, 4) for c in command]}
-    if truth is not None:
-        record["truth"] = truth
-    return record
-
-
 def _view_values(extra: dict[str, Any]) -> dict[str, Any]:
     values: dict[str, Any] = {}
     for path, item in blackboard_snapshot().items():
@@ -291,7 +284,7 @@ def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
 
     def on_tick(r: LockstepRunner) -> None:
         if recorder is not None:
-            recorder.write(_tick_record(r.ticks, r.clock.now(), r.session, r.robot.last_command, r.car.truth()))
+            recorder.write(tick_record(r.ticks, r.clock.now(), r.session, r.robot.last_command, r.car.truth()))
         if view is not None:
             m = r.car.metrics
             view.update(r.session.root, r.ticks, _view_values({
@@ -342,7 +335,7 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
 
         def on_tick(r: RealtimeRunner) -> None:
             if recorder is not None:
-                recorder.write(_tick_record(r.ticks, clock.now() - t0, session, robot.last_command, None))
+                recorder.write(tick_record(r.ticks, clock.now() - t0, session, robot.last_command, None))
             if view is not None:
                 view.update(session.root, r.ticks, _view_values({"frames": r.frames}))
 

@@ -7,6 +7,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from roverbt.common.clock import SimClock
 from roverbt.common.course import CourseMap, load_course
 from roverbt.config import Config
@@ -65,13 +67,16 @@ class LockstepRunner:
         self.robot = Robot.from_devices(self.watchdog, chassis, self.car.devices())
         self.session = TreeSession(mode, self.robot, config, self.clock, options, lockstep=True, backend="sim")
         self.ticks = 0
+        self.last_frame: np.ndarray | None = None  # the camera frame of the latest tick
         self._still_since: float | None = None
         self.finished = False  # set by an on_tick observer to end the run early
+        self.stop_reason: str | None = None
 
     def step(self) -> None:
         """One tick: render, perceive, sense, commit + tick, watchdog check, step the world by dt."""
         stamp = self.clock.now()
         frame = self.car.render()
+        self.last_frame = frame
         self.session.perceive(frame, stamp)
         self.session.sense(stamp)
         self.session.tick()
@@ -96,6 +101,12 @@ class LockstepRunner:
                 or (until.ticks is not None and self.ticks >= until.ticks)
                 or (until.duration_s is not None and self.clock.now() >= until.duration_s - 1e-9)
                 or self.stalled)
+
+    def stop(self, reason: str) -> None:
+        """Ends the run after this tick with the chassis stopped (e.g. a stop button); ``reason`` is kept."""
+        self.stop_reason = reason
+        self.watchdog.stop()
+        self.finished = True
 
     def run(self, until: StopAfter, on_tick: Callable[[LockstepRunner], None] | None = None) -> dict[str, Any]:
         """Ticks until a limit is reached (or the car stalls); the chassis is stopped however it ends.
@@ -135,6 +146,7 @@ class LockstepRunner:
             "distance_m": round(m.distance_m, 3),
             "watchdog_trips": self.watchdog.trips,
             "stalled": self.stalled,
+            "stopped_by": self.stop_reason,
             "beeps": [{"t": round(b.t, 3), "frequency_hz": b.frequency_hz, "duration_s": round(b.duration_s, 3)}
                       for b in self.car.buzzer.beeps_until(self.clock.now())],
             "servo_moves": len(self.car.servos.moves),

@@ -76,6 +76,8 @@ class RealtimeRunner:
         self.errors: list[str] = []
         self.unreachable: ChassisUnreachableError | None = None
         self.last_frame_at: float | None = None
+        self.last_frame: np.ndarray | None = None  # the camera's newest frame
+        self.stop_reason: str | None = None
         self.ticks = 0
         self.frames = 0
         self.worker_results = 0
@@ -108,6 +110,7 @@ class RealtimeRunner:
                 continue
             self.frames += 1
             self.last_frame_at = time.monotonic()
+            self.last_frame = frame
             for slot in self._slots:
                 slot.put(frame, stamp)
 
@@ -181,8 +184,17 @@ class RealtimeRunner:
             raise WorkerDiedError("; ".join(self.errors))
         return {"ticks": self.ticks, "frames": self.frames, "worker_results": self.worker_results,
                 "skipped_frames": self.skipped_frames, "wall_seconds": round(self.wall_seconds, 3),
-                "watchdog_trips": self.watchdog.trips}
+                "watchdog_trips": self.watchdog.trips, "stopped_by": self.stop_reason}
 
+
+    def stop(self, reason: str) -> None:
+        """Ends the run with the chassis stopped, the way a failure does (any thread; e.g. a stop button).
+
+        The run returns normally; ``reason`` is kept in :attr:`stop_reason` and the summary.
+        """
+        self.stop_reason = reason
+        self.watchdog.stop()
+        self.stop_event.set()
 
     def _camera_frozen(self) -> bool:
         """Stops the chassis and records why when the camera has given no frame for too long."""
