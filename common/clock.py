@@ -30,3 +30,24 @@ class WallClock:
 
     def now(self) -> float:
         return time.monotonic()
+
+
+class TickClock:
+    """Wall time read once per tick: every behaviour in a tick sees the same instant (so a recorded run replays
+    exactly); threads that must see time move (the watchdog, the camera) read ``source`` instead.
+
+    Args:
+        source: the clock latched by :meth:`latch` (default: wall time).
+    """
+
+    def __init__(self, source: Clock | None = None) -> None:
+        self.source = source or WallClock()
+        self._t = self.source.now()
+
+    def latch(self) -> float:
+        """Takes the time for the tick about to run; returns it."""
+        self._t = self.source.now()
+        return self._t
+
+    def now(self) -> float:
+        return self._t

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from roverbt.hardware.protocols import Battery, Buzzer, Chassis, Imu, Odometry, Servos
@@ -28,6 +28,8 @@ class Robot:
     Attributes:
         last_command: the latest (vx, vy, wz) a behaviour sent.
         last_motion: the latest non-zero command (what a braking behaviour slows down from).
+        on_event: called with each buzzer and servo command as a dict (``device`` and its arguments): a
+            recorder's tap, or None.
     """
 
     def __init__(self, chassis: Chassis, kind: str = "mecanum", *, odometry: Odometry | None = None,
@@ -44,6 +46,7 @@ class Robot:
         self.owners: dict[str, Any] = {}
         self.last_command: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.last_motion: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.on_event: Callable[[dict[str, Any]], None] | None = None
 
     @classmethod
     def from_devices(cls, chassis: Chassis, kind: str, devices: Mapping[str, Any], has_camera: bool = True) -> Robot:
@@ -82,14 +85,23 @@ class Robot:
         """Sounds the buzzer (see :class:`roverbt.hardware.protocols.Buzzer`)."""
         self.owners["buzzer"] = owner
         self._need(self.buzzer, "buzzer").sound(frequency_hz, on_s, off_s, repeat)
+        self._event({"device": "buzzer", "frequency_hz": frequency_hz, "on_s": on_s, "off_s": off_s,
+                     "repeat": repeat})
 
     def silence(self, owner: Any) -> None:
         self.owners["buzzer"] = owner
         self._need(self.buzzer, "buzzer").off()
+        self._event({"device": "buzzer", "off": True})
 
     def move_servos(self, owner: Any, positions: Mapping[int, int], duration_s: float) -> None:
         self.owners["servos"] = owner
         self._need(self.servos, "servos").move(positions, duration_s)
+        self._event({"device": "servos", "positions": {str(k): int(v) for k, v in positions.items()},
+                     "duration_s": duration_s})
+
+    def _event(self, event: dict[str, Any]) -> None:
+        if self.on_event is not None:
+            self.on_event(event)
 
     def release(self, owner: Any) -> None:
         """Cancels what ``owner`` still owns: the chassis stops, the buzzer falls silent (servos hold)."""

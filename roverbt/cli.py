@@ -23,9 +23,10 @@ from roverbt.cli_detector import (
     cmd_detect,
     cmd_eval_detector,
 )
+from roverbt.cli_replay import ReplayUsageError, add_replay_parser, cmd_replay
 from roverbt.cli_see import add_see_parser, cmd_see
 from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_from_machine_type
-from roverbt.common.clock import SimClock, WallClock
+from roverbt.common.clock import SimClock, TickClock, WallClock
 from roverbt.common.course import CourseError, builtin_courses
 from roverbt.config import Config, ConfigError, load_config
 from roverbt.hardware.backends import BackendError, BackendRequest, ChassisUnreachableError
@@ -47,14 +48,15 @@ from roverbt.perception.lab_config import LabConfigError
 from roverbt.perception.object_detector import ModelError
 from roverbt.perception.yolo_dataset import DatasetError
 from roverbt.plugins import PluginError
-from roverbt.recorder import Recorder, RecorderError
+from roverbt.recorder import RecorderError
+from roverbt.recording import RunRecording, open_recorder
 from roverbt.session import TreeSession, blackboard_snapshot
 from roverbt.telemetry import tick_record
 from roverbt.workers import UnknownWorkerError
 
 USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, UnknownWorkerError, RecorderError,
                 CameraOpenError, ModelError, DatasetError, InputError, PluginError, BackendError, MissingDeviceError,
-                ModeOptionError, BoardUsageError)
+                ModeOptionError, BoardUsageError, ReplayUsageError)
 
 
 class UsageError(ValueError):
@@ -154,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_detector_parsers(sub, _int_at_least)
     add_see_parser(sub, _int_at_least)
     add_board_parser(sub, _positive_float)
+    add_replay_parser(sub)
     return parser
 
 
@@ -269,9 +272,11 @@ def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
                   show_view: bool) -> dict[str, Any]:
     until = StopAfter(laps=args.laps if args.laps or args.ticks or args.duration else 1, ticks=args.ticks,
                       duration_s=args.duration)
-    recorder = Recorder(args.record) if args.record else None  # a bad path fails before anything is built
+    recorder = open_recorder(args.record, config) if args.record else None  # a bad path fails before the run
     try:
         runner = LockstepRunner(mode, config, args.chassis, args.seed, options=options)
+        recording = None if recorder is None else RunRecording(recorder, runner.session, _meta(args, mode, options,
+                                                                                             "sim", True))
     except BaseException:
         if recorder is not None:
             recorder.close()
@@ -283,8 +288,9 @@ def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
         view = LiveView(f"roverbt run {mode.name} ({args.chassis}, simulator)", config.runner.view_hz)
 
     def on_tick(r: LockstepRunner) -> None:
-        if recorder is not None:
-            recorder.write(tick_record(r.ticks, r.clock.now(), r.session, r.robot.last_command, r.car.truth()))
+        if recording is not None:
+            recording.tick(tick_record(r.ticks, r.tick_time, r.session, r.robot.last_command, r.car.truth(),
+                                       r.tick_time), r.last_frame)
         if view is not None:
             m = r.car.metrics
             view.update(r.session.root, r.ticks, _view_values({
@@ -311,8 +317,9 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
     if args.laps is not None:
         raise UsageError("--laps is for lockstep runs in the simulator; use --duration")
     clock = WallClock()
+    tick_clock = TickClock(clock)  # the tree sees one instant per tick; the watchdog and camera see time move
     spec = available_backends()[backend]
-    recorder = Recorder(args.record) if args.record else None  # a bad path fails before the backend opens
+    recorder = open_recorder(args.record, config) if args.record else None  # a bad path fails before it opens
     opened = spec.open(BackendRequest(args.chassis, config, args.seed, args.camera, clock.now,
                                       echo=not (show_view or args.json), port=args.port))
     try:
@@ -320,7 +327,9 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
             raise BackendError(f"the {backend} backend has no camera: give --camera INDEX_OR_VIDEO")
         watchdog = ChassisWatchdog(opened.devices["chassis"], clock.now, config.safety.watchdog_timeout_s)
         robot = Robot.from_devices(watchdog, args.chassis, opened.devices)
-        session = TreeSession(mode, robot, config, clock, options, backend=backend)
+        session = TreeSession(mode, robot, config, tick_clock, options, backend=backend)
+        recording = None if recorder is None else RunRecording(recorder, session, _meta(args, mode, options, backend,
+                                                                                       False))
         runner = RealtimeRunner(session, opened.camera, watchdog, config.runner.tick_hz, clock.now,
                                 config.safety.camera_timeout_s, config.safety.watchdog_period_s)
         view = None
@@ -334,8 +343,9 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
         t0 = clock.now()
 
         def on_tick(r: RealtimeRunner) -> None:
-            if recorder is not None:
-                recorder.write(tick_record(r.ticks, clock.now() - t0, session, robot.last_command, None))
+            if recording is not None:
+                now = tick_clock.now()
+                recording.tick(tick_record(r.ticks, now - t0, session, robot.last_command, None, now), r.last_frame)
             if view is not None:
                 view.update(session.root, r.ticks, _view_values({"frames": r.frames}))
 
@@ -355,6 +365,13 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
             if recorder is not None:
                 recorder.close()
     return {"mode": mode.name, "chassis": args.chassis, "backend": backend, **summary, **opened.summary()}
+
+
+def _meta(args: argparse.Namespace, mode: ModeSpec, options: dict[str, Any], backend: str,
+          lockstep: bool) -> dict[str, Any]:
+    """A recording's description of its run (replay rebuilds the tree from it)."""
+    return {"mode": mode.name, "chassis": args.chassis, "backend": backend, "seed": args.seed, "lockstep": lockstep,
+            "options": options, "command_line": sys.argv[1:]}
 
 
 def _terminate(signum: int, frame: Any) -> None:
@@ -386,6 +403,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_see(args)
         if args.command == "board":
             return cmd_board(args)
+        if args.command == "replay":
+            return cmd_replay(args)
         return cmd_run(args)
     except (UsageError, *USAGE_ERRORS) as exc:
         print(f"roverbt: error: {exc}", file=sys.stderr)

@@ -1,8 +1,8 @@
 """The configuration: every tunable, in sections of documented defaults; a YAML file may override any of them.
 
-The frame's own sections are here (camera, course, safety, sim, runner, serial); each registered worker and mode
-adds the sections it declares (``lane``, ``detector``, ``park_sign``, ``lane_keeping``, ``parking``, ...),
-so ``roverbt config`` shows every one of them. Override file layout mirrors the sections, e.g.::
+The frame's own sections are here (camera, course, safety, sim, runner, serial, recording); each registered
+worker and mode adds the sections it declares (``lane``, ``detector``, ``park_sign``, ``lane_keeping``,
+``parking``, ...), so ``roverbt config`` shows every one of them. Override file layout mirrors the sections, e.g.::
 
     lane_keeping:
       speed_m_s: 0.3
@@ -44,6 +44,25 @@ class SafetyConfig:
     watchdog_timeout_s: float = 0.08
     watchdog_period_s: float = 0.01
     camera_timeout_s: float = 0.25
+
+
+@dataclass(frozen=True)
+class RecordingConfig:
+    """What ``--record run.mcap`` writes besides every tick (JSON lines carry no camera).
+
+    Attributes:
+        frame_hz: camera frames recorded per second at most, as JPEG (0: none).
+        jpeg_quality: their JPEG quality, 1..100.
+        chunk_kb: MCAP chunk size; a run that is killed loses at most the chunk being written.
+    """
+
+    frame_hz: float = 10.0
+    jpeg_quality: int = 80
+    chunk_kb: int = 256
+
+    def __post_init__(self) -> None:
+        if self.frame_hz < 0 or not 1 <= self.jpeg_quality <= 100 or self.chunk_kb < 1:
+            raise ValueError("recording: frame_hz must be >= 0, jpeg_quality 1..100 and chunk_kb >= 1")
 
 
 @dataclass(frozen=True)
@@ -96,7 +115,8 @@ class CourseConfig:
 
 
 FRAME_SECTIONS: dict[str, type] = {"camera": CameraModel, "course": CourseConfig, "safety": SafetyConfig,
-                                   "sim": SimConfig, "runner": RunnerConfig, "serial": SerialConfig}
+                                   "sim": SimConfig, "runner": RunnerConfig, "serial": SerialConfig,
+                                   "recording": RecordingConfig}
 
 
 def section_types() -> dict[str, type]:
@@ -214,11 +234,12 @@ def _coerce(value: Any, default: Any, where: str, annotation: Any = None) -> Any
     return value
 
 
-def load_config(path: str | Path | None) -> Config:
-    """Defaults, with the overrides of a YAML file when ``path`` is given."""
-    config = Config()
-    if path is None:
-        return config
+def read_overrides(path: str | Path) -> dict[str, Any]:
+    """The settings a YAML override file gives, as ``{section: {field: value}}`` (not yet checked).
+
+    Raises:
+        ConfigError: the file cannot be read or is not YAML.
+    """
     p = Path(path)
     try:
         data = yaml.safe_load(p.read_text()) or {}
@@ -226,4 +247,12 @@ def load_config(path: str | Path | None) -> Config:
         raise ConfigError(f"cannot read config file {p}: {exc.strerror or exc}") from None
     except yaml.YAMLError:
         raise ConfigError(f"config file {p} is not valid YAML") from None
-    return config.with_overrides(data, str(p))
+    return data
+
+
+def load_config(path: str | Path | None) -> Config:
+    """Defaults, with the overrides of a YAML file when ``path`` is given."""
+    config = Config()
+    if path is None:
+        return config
+    return config.with_overrides(read_overrides(path), str(path))

@@ -6,6 +6,7 @@ The py_trees blackboard has no locks, so only the tick thread writes it, in one 
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import py_trees
@@ -19,6 +20,9 @@ class Inbox:
 
     Args:
         allowed: the keys that may be posted (default: every key declared so far, see :mod:`roverbt.common.keys`).
+
+    Attributes:
+        on_commit: called in the tick thread with every commit's values by path (a recorder's tap), or None.
     """
 
     def __init__(self, allowed: tuple[keys.Key, ...] | None = None) -> None:
@@ -27,6 +31,7 @@ class Inbox:
         self._pending: dict[str, Stamped[Any]] = {}
         self._clients: dict[str, py_trees.blackboard.Client] = {}
         self._allowed = {k.path for k in allowed}
+        self.on_commit: Callable[[dict[str, Stamped[Any]]], None] | None = None
         for key in allowed:
             ns = keys.namespace(key)
             client = self._clients.get(ns)
@@ -55,4 +60,6 @@ class Inbox:
             pending, self._pending = self._pending, {}
         for path, item in pending.items():
             self._clients[keys.namespace(path)].set(path, item, overwrite=True)
+        if self.on_commit is not None:
+            self.on_commit(pending)
         return len(pending)

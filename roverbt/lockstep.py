@@ -68,6 +68,7 @@ class LockstepRunner:
         self.session = TreeSession(mode, self.robot, config, self.clock, options, lockstep=True, backend="sim")
         self.ticks = 0
         self.last_frame: np.ndarray | None = None  # the camera frame of the latest tick
+        self.tick_time = 0.0  # the clock's time during the latest tick
         self._still_since: float | None = None
         self.finished = False  # set by an on_tick observer to end the run early
         self.stop_reason: str | None = None
@@ -75,6 +76,7 @@ class LockstepRunner:
     def step(self) -> None:
         """One tick: render, perceive, sense, commit + tick, watchdog check, step the world by dt."""
         stamp = self.clock.now()
+        self.tick_time = stamp
         frame = self.car.render()
         self.last_frame = frame
         self.session.perceive(frame, stamp)

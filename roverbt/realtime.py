@@ -157,7 +157,9 @@ class RealtimeRunner:
                     break
                 if self._camera_frozen():
                     break
-                self.session.sense(self.now())
+                latch = getattr(self.session.clock, "latch", None)
+                stamp = latch() if latch is not None else self.now()
+                self.session.sense(stamp)
                 self.session.tick()
                 self.ticks += 1
                 if on_tick is not None:

@@ -22,12 +22,15 @@ def tree_snapshot(root: py_trees.behaviour.Behaviour) -> dict[str, Any]:
 
 
 def tick_record(tick: int, t: float, session: TreeSession, command: tuple[float, float, float],
-                truth: dict[str, Any] | None = None) -> dict[str, Any]:
+                truth: dict[str, Any] | None = None, clock: float | None = None) -> dict[str, Any]:
     """One tick: ``tick``, ``t`` (s from the run's start), ``tip`` (the running leaf), ``statuses`` (each
-    behaviour's by name), ``blackboard`` (every stamped value, summarised), ``command`` (vx, vy, wz) and, in the
-    simulator, ``truth`` (the car's true pose and speed)."""
+    behaviour's by name), ``blackboard`` (every stamped value, summarised), ``command`` (vx, vy, wz), in the
+    simulator ``truth`` (the car's true pose and speed), and ``clock`` (the time the tree's clock read in the
+    tick, which a replay sets it to) when given."""
     record = {"tick": tick, "t": round(t, 4), "tip": session.tip_name(), "statuses": session.statuses(),
-              "blackboard": blackboard_snapshot(), "command": [round(c, 4) for c in command]}
+              "blackboard": blackboard_snapshot(), "command": [float(c) for c in command]}
     if truth is not None:
         record["truth"] = truth
+    if clock is not None:
+        record["clock"] = clock
     return record
