@@ -35,6 +35,8 @@ class BackendRequest:
         now: the run's clock.
         echo: print the commands sent (backends that only record them).
         port: the device a backend on a serial port opens (None: the configured one).
+        laps: end the run after this many laps where the backend can tell (a ros2 run against ``roverbt sim
+            serve``); None: never.
     """
 
     chassis: str
@@ -44,6 +46,7 @@ class BackendRequest:
     now: Callable[[], float]
     echo: bool = False
     port: str | None = None
+    laps: int | None = None
 
 
 @dataclass

@@ -15,6 +15,13 @@ import yaml
 
 from roverbt.backends import available_backends
 from roverbt.cli_board import BoardUsageError, add_board_parser, cmd_board
+from roverbt.cli_dashboard import (
+    DashboardUsageError,
+    add_dashboard_options,
+    check_dashboard_options,
+    close_dashboard,
+    open_dashboard,
+)
 from roverbt.cli_detector import (
     InputError,
     add_dataset_parser,
@@ -56,7 +63,7 @@ from roverbt.workers import UnknownWorkerError
 
 USAGE_ERRORS = (ConfigError, LabConfigError, CourseError, UnknownModeError, UnknownWorkerError, RecorderError,
                 CameraOpenError, ModelError, DatasetError, InputError, PluginError, BackendError, MissingDeviceError,
-                ModeOptionError, BoardUsageError, ReplayUsageError)
+                ModeOptionError, BoardUsageError, ReplayUsageError, DashboardUsageError)
 
 
 class UsageError(ValueError):
@@ -124,8 +131,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "controller reads its prior from: a file, or a built-in course "
                                                     f"({', '.join(builtin_courses())}); default: the mode's own")
     run.add_argument("--backend", choices=tuple(available_backends()),
-                     help="what the commands drive: sim (default), serial (the robot's board) or none (with "
-                          "--camera: printed, not sent)")
+                     help="what the commands drive: sim (default), serial (the robot's board), ros2 (the vendor's "
+                          "ROS 2 stack over zenoh) or none (with --camera: printed, not sent)")
     run.add_argument("--port", metavar="DEVICE",
                      help="serial backend: the board's port (default from the config: /dev/rrc)")
     run.add_argument("--realtime", action="store_true",
@@ -133,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--camera", metavar="SOURCE",
                      help="perception from a real camera index or a video file (backend none: commands printed)")
     run.add_argument("--no-view", action="store_true", help="no live terminal view")
+    add_dashboard_options(run)
     seen: dict[str, RunOption] = {}
     for mode in available_modes().values():
         group = None
@@ -156,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_detector_parsers(sub, _int_at_least)
     add_see_parser(sub, _int_at_least)
     add_board_parser(sub, _positive_float)
+    from roverbt.cli_ros2 import add_ros2_parsers  # sim serve, worker serve (the ros2 extra)
+    add_ros2_parsers(sub, _positive_float)
     add_replay_parser(sub)
     return parser
 
@@ -243,13 +253,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.trials is None and mode.trials is not None and not (
             args.laps or args.ticks or args.duration or args.realtime or args.camera or args.backend or args.record):
         args.trials = 1  # a mode with trials runs one when no other kind of run is asked for
+    check_dashboard_options(args)
     options = _mode_options(args, mode)
     config = _config_for(args, mode, options)
     if args.trials is not None:
         if args.realtime or args.camera or args.backend not in (None, "sim"):
             raise UsageError("--trials runs in the lockstep simulator: drop --realtime, --camera and --backend")
-        if args.record:
-            raise UsageError("--record writes one run, not trials: drop --trials, or --record")
+        if args.record or args.dashboard:
+            raise UsageError("--record and --dashboard watch one run, not trials: drop --trials, or them")
         report = mode.run_trials(TrialRequest(config, args.chassis, args.trials, args.seed, options))
         print(json.dumps(report.summary) if args.json else report.text)
         return 0
@@ -287,6 +298,8 @@ def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
 
         view = LiveView(f"roverbt run {mode.name} ({args.chassis}, simulator)", config.runner.view_hz)
 
+    dashboard = observer = None
+
     def on_tick(r: LockstepRunner) -> None:
         if recording is not None:
             recording.tick(tick_record(r.ticks, r.tick_time, r.session, r.robot.last_command, r.car.truth(),
@@ -296,16 +309,27 @@ def _run_lockstep(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
             view.update(r.session.root, r.ticks, _view_values({
                 "sim time (s)": f"{r.clock.now():.1f}", "laps": f"{m.lap_fraction:.2f}",
                 "cross-track (m)": f"{m.cross_track:+.3f}", "departures": m.departures}))
+        if observer is not None:
+            observer(r)
 
     try:
+        dashboard = open_dashboard(args, f"roverbt run {mode.name} ({args.chassis}, simulator)")
+        if dashboard is not None:
+            from roverbt.dashboard.observer import DashboardObserver
+
+            # Paced at real speed so that the page can be watched; STOP ends the run on the next tick.
+            observer = DashboardObserver.for_lockstep(runner, dashboard, pace=1.0)
         if view is not None:
             with view:
                 summary = runner.run(until, on_tick)
         else:
             summary = runner.run(until, on_tick)
     finally:
-        if recorder is not None:
-            recorder.close()
+        try:
+            close_dashboard(dashboard, observer, runner, runner.stop_reason)
+        finally:
+            if recorder is not None:
+                recorder.close()
     return summary
 
 
@@ -314,14 +338,16 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
     from roverbt.realtime import RealtimeRunner
     from roverbt.watchdog import ChassisWatchdog
 
-    if args.laps is not None:
-        raise UsageError("--laps is for lockstep runs in the simulator; use --duration")
+    if args.laps is not None and backend != "ros2":
+        raise UsageError("--laps is for lockstep runs in the simulator, or --backend ros2 against `roverbt sim "
+                         "serve`; use --duration")
     clock = WallClock()
     tick_clock = TickClock(clock)  # the tree sees one instant per tick; the watchdog and camera see time move
     spec = available_backends()[backend]
     recorder = open_recorder(args.record, config) if args.record else None  # a bad path fails before it opens
+    dashboard = observer = runner = None
     opened = spec.open(BackendRequest(args.chassis, config, args.seed, args.camera, clock.now,
-                                      echo=not (show_view or args.json), port=args.port))
+                                      echo=not (show_view or args.json), port=args.port, laps=args.laps))
     try:
         if opened.camera is None:
             raise BackendError(f"the {backend} backend has no camera: give --camera INDEX_OR_VIDEO")
@@ -342,12 +368,22 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
             view = LiveView(f"roverbt run {mode.name} ({args.chassis}, {where})", config.runner.view_hz)
         t0 = clock.now()
 
+        dashboard = open_dashboard(args, f"roverbt run {mode.name} ({args.chassis}, {backend} backend)")
+        if dashboard is not None:
+            from roverbt.dashboard.observer import DashboardObserver
+
+            car = getattr(opened.camera, "car", None)  # the simulator's: its world and true pose draw the map
+            observer = DashboardObserver.for_realtime(runner, dashboard, world=car.world if car else None,
+                                                      truth=car.truth if car else None)  # STOP: runner.stop at once
+
         def on_tick(r: RealtimeRunner) -> None:
             if recording is not None:
                 now = tick_clock.now()
                 recording.tick(tick_record(r.ticks, now - t0, session, robot.last_command, None, now), r.last_frame)
             if view is not None:
                 view.update(session.root, r.ticks, _view_values({"frames": r.frames}))
+            if observer is not None:
+                observer(r)
 
         duration = args.duration
         if duration is None and args.ticks is not None:
@@ -360,6 +396,7 @@ def _run_realtime(args: argparse.Namespace, mode: ModeSpec, config: Config, opti
     finally:
         try:
             opened.devices["chassis"].stop()
+            close_dashboard(dashboard, observer, runner, None if runner is None else runner.stop_reason)
         finally:
             opened.close()
             if recorder is not None:
@@ -403,6 +440,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_see(args)
         if args.command == "board":
             return cmd_board(args)
+        if args.command in ("sim", "worker"):
+            from roverbt.cli_ros2 import cmd_sim, cmd_worker
+            return cmd_sim(args) if args.command == "sim" else cmd_worker(args)
         if args.command == "replay":
             return cmd_replay(args)
         return cmd_run(args)

@@ -7,17 +7,28 @@ import contextlib
 import json
 import select
 import sys
+import time
 from typing import Any
 
+import cv2
+import numpy as np
 from rich.console import Group
 from rich.live import Live
 from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
+from roverbt.cli_dashboard import add_dashboard_options, check_dashboard_options, close_dashboard, open_dashboard
 from roverbt.config import read_overrides
 from roverbt.mcap_recording import Recording, is_mcap, read_recording
-from roverbt.replay import ReplayCursor, recorded_config, replay_tree, statuses_by_shape, tip_changes
+from roverbt.replay import (
+    ReplayCursor,
+    recorded_config,
+    recorded_tree,
+    replay_tree,
+    statuses_by_shape,
+    tip_changes,
+)
 
 _STYLE = {"SUCCESS": "green", "FAILURE": "red", "RUNNING": "yellow", "INVALID": "dim"}
 KEYS_HELP = "space play/pause  n/p step  t/T next/previous tip change  g go to a time  q quit"
@@ -36,6 +47,7 @@ def add_replay_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--config", metavar="FILE", help="with --tree: settings that replace the recorded ones")
     p.add_argument("--at", type=float, metavar="S", help="print the recorded tick at S seconds and exit")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_dashboard_options(p)
 
 
 def _open(path: str) -> Recording:
@@ -50,8 +62,11 @@ def _open(path: str) -> Recording:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    check_dashboard_options(args)
     if args.config is not None and not args.tree:
         raise ReplayUsageError("--config changes the tree's settings: add --tree")
+    if args.dashboard and (args.tree or args.json or args.at is not None):
+        raise ReplayUsageError("--dashboard shows the recording as it plays: drop --tree, --json and --at")
     recording = _open(args.file)
     if not recording.ticks:
         raise ReplayUsageError(f"{args.file} holds no complete tick")
@@ -69,6 +84,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
                       f"{_command(d.replayed)}, the recording's {d.recorded_behaviour} sent {_command(d.recorded)}")
         return 0
     cursor = ReplayCursor(recording)
+    if args.dashboard:
+        return _with_dashboard(args, recording, cursor)
     if args.at is not None:
         cursor.seek(args.at)
         print(json.dumps(cursor.record) if args.json else _tick_text(recording, cursor.record))
@@ -132,7 +149,65 @@ def _render(recording: Recording, cursor: ReplayCursor, playing: bool, prompt: s
     return Group(header, Panel(tree, title="tree"), values, footer)
 
 
-def _interactive(recording: Recording, cursor: ReplayCursor) -> int:
+class _Page:
+    """Mirrors the replay's position on the dashboard."""
+
+    def __init__(self, dashboard: Any, recording: Recording) -> None:
+        self.dashboard, self.recording = dashboard, recording
+        self.world = _world(recording)
+        self.camera = _camera(recording)
+
+    def show(self, cursor: ReplayCursor) -> None:
+        record = cursor.record
+        jpeg = self.recording.frame_at(float(record["t"]))
+        frame = None
+        if jpeg is not None:
+            bgr = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+            frame = None if bgr is None else cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        self.dashboard.publish(record, recorded_tree(self.recording.tree, record.get("statuses", {})), frame,
+                               self.world, blackboard=cursor.blackboard(), camera=self.camera)
+
+
+def _world(recording: Recording) -> Any:
+    from roverbt.common.course import CourseError, load_course
+
+    try:
+        return load_course((recording.meta.get("config") or {}).get("course", {}).get("map"))
+    except CourseError:
+        return None  # a course file that is not here: the map shows the path alone
+
+
+def _camera(recording: Recording) -> Any:
+    try:
+        return recorded_config(recording).camera
+    except ValueError:
+        return None
+
+
+def _with_dashboard(args: argparse.Namespace, recording: Recording, cursor: ReplayCursor) -> int:
+    """The recording on the dashboard: stepped from the terminal when there is one, else played once through at
+    its own speed."""
+    dashboard = open_dashboard(args, f"roverbt replay {args.file}")
+    page = _Page(dashboard, recording)
+    try:
+        if sys.stdin.isatty() and sys.stdout.isatty():
+            return _interactive(recording, cursor, page)
+        started = time.monotonic()
+        t0 = float(recording.ticks[0]["t"])
+        while not dashboard.stop_requested.is_set():
+            page.show(cursor)
+            if cursor.at_end:
+                break
+            cursor.step(1)
+            ahead = float(cursor.record["t"]) - t0 - (time.monotonic() - started)
+            if ahead > 0:
+                dashboard.stop_requested.wait(ahead)
+        return 0
+    finally:
+        close_dashboard(dashboard, None, None, "the replay ended")
+
+
+def _interactive(recording: Recording, cursor: ReplayCursor, page: _Page | None = None) -> int:
     import termios
     import tty
 
@@ -175,6 +250,8 @@ def _interactive(recording: Recording, cursor: ReplayCursor) -> int:
                     playing = not cursor.at_end
                 live.update(_render(recording, cursor, playing, None if typed is None else f"go to (s): {typed}"),
                             refresh=True)
+                if page is not None:
+                    page.show(cursor)
     finally:
         termios.tcsetattr(fd, termios.TCSADRAIN, saved)
 

@@ -1,6 +1,6 @@
 """The configuration: every tunable, in sections of documented defaults; a YAML file may override any of them.
 
-The frame's own sections are here (camera, course, safety, sim, runner, serial, recording); each registered
+The frame's own sections are here (camera, course, safety, sim, runner, serial, recording, ros2); each registered
 worker and mode adds the sections it declares (``lane``, ``detector``, ``park_sign``, ``lane_keeping``,
 ``parking``, ...), so ``roverbt config`` shows every one of them. Override file layout mirrors the sections, e.g.::
 
@@ -22,6 +22,7 @@ from typing import Any
 import yaml
 
 from roverbt.common.camera_model import CameraModel
+from roverbt.hardware.ros2.config import Ros2Config
 from roverbt.hardware.serial.config import SerialConfig
 
 
@@ -116,7 +117,7 @@ class CourseConfig:
 
 FRAME_SECTIONS: dict[str, type] = {"camera": CameraModel, "course": CourseConfig, "safety": SafetyConfig,
                                    "sim": SimConfig, "runner": RunnerConfig, "serial": SerialConfig,
-                                   "recording": RecordingConfig}
+                                   "recording": RecordingConfig, "ros2": Ros2Config}
 
 
 def section_types() -> dict[str, type]:

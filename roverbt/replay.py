@@ -153,6 +153,17 @@ class ReplayCursor:
         self.recording = recording
         self.index = 0
         self._changes = tip_changes(recording)
+        self._board: dict[str, Stamped[Any]] = {}
+        self._board_index = -1
+
+    def blackboard(self) -> dict[str, Stamped[Any]]:
+        """The blackboard's stamped values as they stood at this tick (every commit up to it)."""
+        if self.index < self._board_index:
+            self._board, self._board_index = {}, -1
+        for i in range(self._board_index + 1, self.index + 1):
+            self._board.update(self.recording.inbox[i])
+        self._board_index = self.index
+        return dict(self._board)
 
     @property
     def record(self) -> dict[str, Any]:
@@ -189,6 +200,19 @@ class ReplayCursor:
         earlier = [i for i in self._changes if i < self.index]
         self.index = earlier[-1] if earlier else 0
         return self.record
+
+
+def recorded_tree(shape: dict[str, Any], statuses: dict[str, str]) -> dict[str, Any]:
+    """The recorded tree's ``shape`` with a tick's ``statuses``, as :func:`roverbt.telemetry.tree_snapshot` gives a
+    live one (no feedback messages: they are not recorded)."""
+    rows = iter(statuses_by_shape(shape, statuses))
+
+    def build(node: dict[str, Any]) -> dict[str, Any]:
+        _, name, status = next(rows)
+        return {"name": name, "kind": node.get("kind", ""), "status": status, "feedback": "",
+                "children": [build(c) for c in node.get("children", [])]}
+
+    return build(shape)
 
 
 def statuses_by_shape(shape: dict[str, Any], statuses: dict[str, str]) -> list[tuple[int, str, str]]:

@@ -18,6 +18,7 @@ from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.inbox import Inbox
 from roverbt.modes import BuildContext, ModeSpec
+from roverbt.remote_workers import build_workers
 from roverbt.workers import get_worker
 
 
@@ -95,7 +96,9 @@ class TreeSession:
         # A new run starts from an empty blackboard: nothing from an earlier run in this process leaks in.
         py_trees.blackboard.Blackboard.storage.clear()
         specs = [w if isinstance(w, WorkerSpec) else get_worker(w) for w in mode.workers]
-        self.workers = [ScheduledWorker(spec.name, spec.make(config)) for spec in specs]
+        # A worker listed in ros2.remote_workers runs in another process: its results come over zenoh.
+        self.workers = [ScheduledWorker(spec.name, worker)
+                        for spec, worker in zip(specs, build_workers(specs, config, clock, backend), strict=True)]
         self.sensors = robot_sensors(robot)
         # Workers and sensors post only what they declare; what the tree writes itself stays the tree's.
         self.inbox = Inbox(tuple({k for w in self.workers for k in w.worker.keys} | {s.key for s in self.sensors}))
@@ -178,17 +181,31 @@ class TreeSession:
                 self.robot.buzzer.off()
 
 
-def blackboard_snapshot() -> dict[str, Any]:
-    """JSON-ready view of every stamped blackboard value: ``{key: {"stamp": t, "value": summary}}``."""
+def summarise_value(value: Any) -> Any:
+    """A blackboard value as JSON shows it: its ``summary()`` where it has one (each item's, in a list or tuple of
+    such values), numbers of a tuple rounded, anything else unknown as its repr."""
+    if hasattr(value, "summary"):
+        return value.summary()
+    if isinstance(value, list | tuple):
+        if any(hasattr(v, "summary") for v in value):
+            return [summarise_value(v) for v in value]
+        if isinstance(value, tuple):
+            return [round(v, 4) if isinstance(v, float) else v for v in value]
+    if not isinstance(value, int | float | str | bool | type(None) | list | dict):
+        return repr(value)
+    return value
+
+
+def blackboard_snapshot(entries: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """JSON-ready view of every stamped blackboard value: ``{key: {"stamp": t, "value": summary}}``.
+
+    Args:
+        entries: stamped values by key path (default: the blackboard's storage now).
+    """
     out: dict[str, Any] = {}
-    for path, item in sorted(py_trees.blackboard.Blackboard.storage.items()):
+    items = py_trees.blackboard.Blackboard.storage if entries is None else entries
+    for path, item in sorted(items.items()):
         value = getattr(item, "value", item)
         stamp = getattr(item, "stamp", None)
-        if hasattr(value, "summary"):
-            value = value.summary()
-        elif isinstance(value, tuple):
-            value = [round(v, 4) if isinstance(v, float) else v for v in value]
-        elif not isinstance(value, int | float | str | bool | type(None) | list | dict):
-            value = repr(value)
-        out[path] = {"stamp": None if stamp is None else round(stamp, 4), "value": value}
+        out[path] = {"stamp": None if stamp is None else round(stamp, 4), "value": summarise_value(value)}
     return out

@@ -53,7 +53,7 @@ def test_cli_parking_json_and_plot(capsys, tmp_path):
     (["run", "parking", "--plot", "p.jpg"], "give a .png"),
     (["run", "parking", "--trials", "2", "--realtime"], "--trials runs in the lockstep simulator"),
     (["run", "lane-keeping", "--trials", "2"], "has no trials"),
-    (["run", "parking", "--trials", "2", "--record", "r.jsonl"], "--record writes one run"),
+    (["run", "parking", "--trials", "2", "--record", "r.jsonl"], "--record and --dashboard watch one run, not trials"),
 ])
 def test_parking_usage_errors(capsys, argv, message):
     with pytest.raises(SystemExit) as info:
