@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 CHASSIS_TYPES = ("mecanum", "ackermann", "tank")
@@ -62,6 +63,15 @@ def geometry(kind: str) -> ChassisGeometry:
         return GEOMETRY[kind]
     except KeyError:
         raise ValueError(f"unknown chassis {kind!r}; choose one of {', '.join(CHASSIS_TYPES)}") from None
+
+
+def chassis_for(given: str | None) -> str:
+    """``given`` when set, else the chassis the ``MACHINE_TYPE`` environment variable names (unset: mecanum).
+
+    Raises:
+        ValueError: a ``MACHINE_TYPE`` that is not one of the JetRover chassis.
+    """
+    return given if given is not None else chassis_from_machine_type(os.environ.get("MACHINE_TYPE"))
 
 
 def chassis_from_machine_type(value: str | None) -> str:

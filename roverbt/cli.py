@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -32,7 +31,7 @@ from roverbt.cli_detector import (
 )
 from roverbt.cli_replay import ReplayUsageError, add_replay_parser, cmd_replay
 from roverbt.cli_see import add_see_parser, cmd_see
-from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_from_machine_type
+from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_for
 from roverbt.common.clock import SimClock, TickClock, WallClock
 from roverbt.common.course import CourseError, builtin_courses
 from roverbt.config import Config, ConfigError, load_config
@@ -243,11 +242,10 @@ def _print_summary(summary: dict[str, Any]) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     mode = get_mode(args.mode)
-    if args.chassis is None:
-        try:
-            args.chassis = chassis_from_machine_type(os.environ.get("MACHINE_TYPE"))
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
+    try:
+        args.chassis = chassis_for(args.chassis)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     if args.port is not None and args.backend != "serial":
         raise UsageError("--port is for --backend serial: add --backend serial, or drop --port")
     if args.trials is None and mode.trials is not None and not (

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import threading
 import time
 from typing import Any
 
-from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_from_machine_type
+from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_for
 from roverbt.hardware.serial import protocol as p
 from roverbt.hardware.serial.config import SerialConfig
 from roverbt.hardware.serial.emulator import FAULTS, BoardEmulator
@@ -148,12 +147,10 @@ def _wheel_test(link: SerialLink, args: argparse.Namespace) -> int:
 
 
 def _emulate(args: argparse.Namespace) -> int:
-    chassis = args.chassis
-    if chassis is None:
-        try:
-            chassis = chassis_from_machine_type(os.environ.get("MACHINE_TYPE"))
-        except ValueError as exc:
-            raise BoardUsageError(str(exc)) from None
+    try:
+        chassis = chassis_for(args.chassis)
+    except ValueError as exc:
+        raise BoardUsageError(str(exc)) from None
     with BoardEmulator(chassis, battery_mv=args.battery_mv) as board:
         print(f"board emulator ({chassis}) on {board.port}", flush=True)
         print(f"  connect with: roverbt run lane-keeping --backend serial --port {board.port} --chassis {chassis}",

@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from typing import Any
 
-from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_from_machine_type
+from roverbt.common.chassis_geometry import CHASSIS_TYPES, chassis_for
 from roverbt.config import Config, load_config
 from roverbt.hardware.backends import BackendError
 
@@ -81,12 +80,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
     import_zenoh("roverbt sim serve")
     from roverbt.tools.sim_serve import ServeOptions, StandInRobot
 
-    chassis = args.chassis
-    if chassis is None:
-        try:
-            chassis = chassis_from_machine_type(os.environ.get("MACHINE_TYPE"))
-        except ValueError as exc:
-            raise Ros2UsageError(str(exc)) from None
+    try:
+        chassis = chassis_for(args.chassis)
+    except ValueError as exc:
+        raise Ros2UsageError(str(exc)) from None
     if args.laps is not None and args.laps < 1:
         raise Ros2UsageError("--laps must be at least 1")
     config = _config(args, {"course": {"map": args.world} if args.world else {}})
