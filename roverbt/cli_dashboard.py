@@ -21,6 +21,9 @@ def add_dashboard_options(parser: argparse.ArgumentParser) -> None:
                        help="its address (default 127.0.0.1; any other needs --dashboard-token)")
     group.add_argument("--dashboard-token", metavar="TOKEN", help="a secret the page asks for (needed beyond this "
                                                                   "machine)")
+    group.add_argument("--dashboard-hz", type=float, default=5.0, metavar="HZ",
+                       help="page updates (tree, values, camera image) per second (default 5: the page costs the "
+                            "tick a few per cent; 10 costs about twice that)")
 
 
 def check_dashboard_options(args: argparse.Namespace) -> None:
@@ -28,8 +31,8 @@ def check_dashboard_options(args: argparse.Namespace) -> None:
     if getattr(args, "dashboard", False):
         return
     given = [flag for flag, default in (("--dashboard-port", 8080), ("--dashboard-host", "127.0.0.1"),
-                                        ("--dashboard-token", None)) if getattr(args, flag[2:].replace("-", "_"))
-             != default]
+                                        ("--dashboard-token", None), ("--dashboard-hz", 5.0))
+             if getattr(args, flag[2:].replace("-", "_")) != default]
     if given:
         raise DashboardUsageError(f"{', '.join(given)} set without --dashboard: add --dashboard, or drop them")
 
@@ -45,7 +48,8 @@ def open_dashboard(args: argparse.Namespace, title: str) -> Any:
     from roverbt.dashboard.server import Dashboard, DashboardError
 
     try:
-        dashboard = Dashboard(args.dashboard_host, args.dashboard_port, args.dashboard_token, title=title)
+        dashboard = Dashboard(args.dashboard_host, args.dashboard_port, args.dashboard_token, args.dashboard_hz,
+                              title=title)
         url = dashboard.start()
     except DashboardError as exc:
         raise DashboardUsageError(str(exc)) from None

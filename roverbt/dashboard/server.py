@@ -114,7 +114,7 @@ class Dashboard:
         DashboardError: a non-loopback ``host`` without a token, or a bad ``frame_hz`` / ``jpeg_quality``.
     """
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, token: str | None = None, frame_hz: float = 10.0,
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, token: str | None = None, frame_hz: float = 5.0,
                  jpeg_quality: int = 70, on_stop: Callable[[str], None] | None = None, title: str = "roverbt") -> None:
         check_bind(host, token)
         if not frame_hz > 0:
