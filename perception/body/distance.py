@@ -45,7 +45,10 @@ FOOT_HEIGHTS_M: dict[int, float] = {LEFT_ANKLE: 0.095, RIGHT_ANKLE: 0.095, LEFT_
 FOOT_OF = {LEFT_ANKLE: "left", LEFT_HEEL: "left", RIGHT_ANKLE: "right", RIGHT_HEEL: "right"}
 FEET_CUT_OFF_PX = 24.0  # a foot landmark this close to the frame's bottom may be cut off, or placed by MediaPipe
 # beyond the frame and clipped: grazing and unreliable
-TORSO_SMOOTHING = 0.2  # the least weight of a new torso measurement (the first few are averaged evenly)
+TORSO_SMOOTHING = 0.05  # the least weight of a new torso measurement (the first 20 are averaged evenly)
+PREFER_TORSO_AFTER = 20  # torso measurements after which the torso ranges even with the feet in view: its rows are
+# a few pixels steadier than feet seen at a grazing angle (sd about 2 % against about 15 % at 1.5 m on the drawn
+# person), and the feet keep calibrating it
 
 
 def feet_distance_m(pose: PoseLandmarks, camera: CameraModel) -> float | None:
@@ -101,8 +104,9 @@ class PersonDistance:
     Attributes:
         torso_m: the person's torso length (shoulders' midpoint to hips' midpoint, upright), metres: the initial
             guess until the first frame with the feet in view, then learnt: the mean of the measurements so far,
-            turning into an exponential average with weight :data:`TORSO_SMOOTHING` from the fifth on (the first
-            measurement replaces the guess).
+            turning into an exponential average with weight :data:`TORSO_SMOOTHING` from the twentieth on (the
+            first measurement replaces the guess). Once :data:`PREFER_TORSO_AFTER` measurements are in, the torso
+            ranges in every frame (the feet only calibrate it).
     """
 
     def __init__(self, torso_m: float = 0.5) -> None:
@@ -119,9 +123,10 @@ class PersonDistance:
         """The person's forward distance (car frame x, metres) in this frame.
 
         Returns:
+            the torso estimate once the torso is calibrated (:data:`PREFER_TORSO_AFTER`), else
             :func:`feet_distance_m` when it has one (and then, if a shoulder and a hip are visible, the torso
-            length is learnt from it); else the torso estimate from the learnt length; None without feet when
-            neither shoulder or neither hip is visible, or the shoulders' ray does not rise above the hips'.
+            length is learnt from it), else the torso estimate from the guess; None without feet when neither
+            shoulder or neither hip is visible, or the shoulders' ray does not rise above the hips'.
         """
         px = camera_pixels(pose, camera)
         shoulders = _mean_visible(px, pose.visibility, (LEFT_SHOULDER, RIGHT_SHOULDER))
@@ -133,12 +138,14 @@ class PersonDistance:
         span = float(tan_s - tan_h)  # the torso's height per metre of horizontal distance
         centre = rays(camera, (shoulders + hips) / 2.0)[0]
         azimuth = math.atan2(float(centre[1]), float(centre[0]))
+        spanned = span > 0.0 and math.isfinite(span)
         if feet is not None:
-            if span > 0.0 and math.isfinite(span):
+            if spanned:
                 rho = (feet - camera.mount_x_m) / math.cos(azimuth)  # horizontal distance from the camera
                 self._learn(rho * span)
-            return feet
-        if not (span > 0.0 and math.isfinite(span)):
+            if not (spanned and self._measurements >= PREFER_TORSO_AFTER):
+                return feet
+        if not spanned:
             return None
         rho = self.torso_m / span
         return camera.mount_x_m + rho * math.cos(azimuth)
