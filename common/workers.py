@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
+import cv2
 import numpy as np
 
 from roverbt.common.keys import Key
@@ -50,3 +51,11 @@ class WorkerSpec:
     description: str
     make: Callable[[Any], Worker]
     config: Mapping[str, type] = field(default_factory=dict)
+
+
+def worker_input(worker: Worker, frame: np.ndarray) -> np.ndarray:
+    """``frame`` resized to the worker's ``input_size`` (the frame itself when it has none or already fits)."""
+    size = getattr(worker, "input_size", None)
+    if size is None or (frame.shape[1], frame.shape[0]) == tuple(size):
+        return frame
+    return cv2.resize(frame, tuple(size), interpolation=cv2.INTER_AREA)

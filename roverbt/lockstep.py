@@ -10,12 +10,11 @@ from typing import Any
 import numpy as np
 
 from roverbt.common.clock import SimClock
-from roverbt.common.course import CourseMap, load_course
+from roverbt.common.course import CourseMap
 from roverbt.config import Config
 from roverbt.hardware.protocols import Chassis
 from roverbt.hardware.robot import Robot
 from roverbt.hardware.sim.backend import SimCar
-from roverbt.hardware.sim.renderer import RenderOptions
 from roverbt.modes import ModeSpec
 from roverbt.session import TreeSession
 from roverbt.watchdog import ChassisWatchdog
@@ -57,10 +56,7 @@ class LockstepRunner:
         self.stall_s = mode.stall_s if stall_s == "mode" else stall_s
         self.mode = mode
         self.seed = seed
-        sim = config.sim
-        render = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
-        self.car = SimCar(world or load_course(config.course.map), chassis, config.camera, seed, render,
-                          texture_m_per_px=sim.texture_m_per_px, start=start, odometry_drift=sim.odometry_drift)
+        self.car = SimCar.from_config(config, chassis, seed, world, start)
         self.clock = SimClock()
         self.watchdog = ChassisWatchdog(drive or self.car.chassis, self.clock.now, config.safety.watchdog_timeout_s)
         self.before_world_step = before_world_step

@@ -19,6 +19,7 @@ readable; :func:`read_recording` reads up to the last one and says the file was 
 from __future__ import annotations
 
 import base64
+import bisect
 import json
 import math
 from collections.abc import Iterator
@@ -215,13 +216,9 @@ class Recording:
     cut_short: bool = False
 
     def frame_at(self, t: float) -> bytes | None:
-        """The JPEG of the latest frame at or before ``t``."""
-        best = None
-        for ft, data in self.frames:
-            if ft > t + 1e-9:
-                break
-            best = data
-        return best
+        """The JPEG of the latest frame at or before ``t`` (the frames are in time order)."""
+        i = bisect.bisect_right(self.frames, t + 1e-9, key=lambda frame: frame[0])
+        return self.frames[i - 1][1] if i else None
 
 
 def _messages(path: Path) -> Iterator[tuple[str, bytes]]:

@@ -92,9 +92,7 @@ class RealtimeRunner:
             except Exception as exc:  # noqa: BLE001 - any failure must end the run with the chassis stopped
                 if isinstance(exc, ChassisUnreachableError):
                     self.unreachable = exc
-                self.errors.append(f"{name}: {type(exc).__name__}: {exc}")
-                self.watchdog.stop()
-                self.stop_event.set()
+                self._fail(f"{name}: {type(exc).__name__}: {exc}")
         return run
 
     def _camera_loop(self) -> None:
@@ -189,6 +187,12 @@ class RealtimeRunner:
                 "watchdog_trips": self.watchdog.trips, "stopped_by": self.stop_reason}
 
 
+    def _fail(self, message: str) -> None:
+        """Ends the run on a failure: the chassis stopped at once, ``message`` raised by :meth:`run`."""
+        self.errors.append(message)
+        self.watchdog.stop()
+        self.stop_event.set()
+
     def stop(self, reason: str) -> None:
         """Ends the run with the chassis stopped, the way a failure does (any thread; e.g. a stop button).
 
@@ -206,8 +210,7 @@ class RealtimeRunner:
         silent = time.monotonic() - last
         if silent <= self.camera_timeout_s:
             return False
-        self.watchdog.stop()
-        self.errors.append(f"camera: no new frame for {silent:.2f} s (frozen or unplugged?)")
+        self._fail(f"camera: no new frame for {silent:.2f} s (frozen or unplugged?)")
         return True
 
 

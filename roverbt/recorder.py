@@ -22,7 +22,8 @@ class Recorder:
             raise RecorderError(f"cannot write record file {self.path}: {exc.strerror or exc}") from None
         self.lines = 0
 
-    def write(self, record: dict[str, Any]) -> None:
+    def write(self, record: dict[str, Any], frame: Any = None) -> None:
+        """One tick's record (``frame`` is ignored: JSON lines carry no camera)."""
         self._fh.write(json.dumps(record, separators=(",", ":"), allow_nan=False, default=_fallback) + "\n")
         self.lines += 1
 

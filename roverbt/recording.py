@@ -47,7 +47,4 @@ class RunRecording:
             session.robot.on_event = recorder.event
 
     def tick(self, record: dict[str, Any], frame: np.ndarray | None) -> None:
-        if isinstance(self.recorder, McapRecorder):
-            self.recorder.write(record, frame)
-        else:
-            self.recorder.write(record)
+        self.recorder.write(record, frame)

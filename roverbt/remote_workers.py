@@ -24,13 +24,12 @@ from collections import OrderedDict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-import cv2
 import numpy as np
 
 from roverbt.common import codec, keys
 from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
-from roverbt.common.workers import Worker, WorkerSpec
+from roverbt.common.workers import Worker, WorkerSpec, worker_input
 from roverbt.config import ConfigError
 from roverbt.hardware.ros2.config import Ros2Config
 
@@ -365,12 +364,6 @@ class WorkerServer:
         return json.dumps({"worker": self.spec.name, "keys": [str(k) for k in self.worker.keys],
                            "rate_hz": getattr(self.worker, "rate_hz", None)}).encode()
 
-    def _input(self, frame: np.ndarray) -> np.ndarray:
-        size = getattr(self.worker, "input_size", None)
-        if size is None or (frame.shape[1], frame.shape[0]) == tuple(size):
-            return frame
-        return cv2.resize(frame, tuple(size), interpolation=cv2.INTER_AREA)
-
     def step(self, timeout_s: float = 0.05) -> bool:
         """Answers queries, then runs the worker on the newest frame if one came; True if it published."""
         from roverbt.hardware.ros2.messages import MessageError
@@ -386,7 +379,7 @@ class WorkerServer:
             return False
         self.frames += 1
         t0 = time.perf_counter()
-        entries = self.worker.process(self._input(frame), header_s)
+        entries = self.worker.process(worker_input(self.worker, frame), header_s)
         elapsed_ms = (time.perf_counter() - t0) * 1e3
         self.results += 1
         self._publisher.put(encode_result(self.spec.name, self.results, header_s, entries, self._recent, elapsed_ms))

@@ -6,14 +6,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import cv2
 import numpy as np
 import py_trees
 
 from roverbt.common import keys
 from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
-from roverbt.common.workers import Worker, WorkerSpec
+from roverbt.common.workers import Worker, WorkerSpec, worker_input
 from roverbt.config import Config
 from roverbt.hardware.robot import Robot
 from roverbt.inbox import Inbox
@@ -64,10 +63,7 @@ class ScheduledWorker:
             self.next_due = nxt if nxt > stamp else stamp + self.period  # fell behind: no burst to catch up
 
     def input(self, frame: np.ndarray) -> np.ndarray:
-        size = getattr(self.worker, "input_size", None)
-        if size is None or (frame.shape[1], frame.shape[0]) == tuple(size):
-            return frame
-        return cv2.resize(frame, tuple(size), interpolation=cv2.INTER_AREA)
+        return worker_input(self.worker, frame)
 
 
 class TreeSession:

@@ -24,13 +24,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from roverbt.common.course import load_course
 from roverbt.hardware.backends import BackendError
 from roverbt.hardware.ros2 import messages as m
 from roverbt.hardware.ros2.backend import STATUS_KEY
 from roverbt.hardware.ros2.transport import ZenohTransport
 from roverbt.hardware.sim.backend import SimCar, SimStepper
-from roverbt.hardware.sim.renderer import RenderOptions
 
 ODOM_HZ = 50.0
 STATUS_HZ = 10.0
@@ -91,10 +89,7 @@ class StandInRobot:
     def __init__(self, config: Any, options: ServeOptions) -> None:
         self.config, self.options = config, options
         ros2 = config.ros2
-        sim = config.sim
-        self.car = SimCar(load_course(config.course.map), options.chassis, config.camera, options.seed,
-                          RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness),
-                          texture_m_per_px=sim.texture_m_per_px, odometry_drift=sim.odometry_drift)
+        self.car = SimCar.from_config(config, options.chassis, options.seed)
         self._record: IO[str] | None = None
         if options.record is not None:
             try:

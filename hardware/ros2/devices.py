@@ -9,13 +9,13 @@ stops it every tick) publishes one zero Twist.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from collections.abc import Callable
 
 import numpy as np
 
+from roverbt.common.geometry import relative, wrap
 from roverbt.hardware.ros2 import messages as m
 from roverbt.hardware.ros2.transport import Publisher
 
@@ -217,18 +217,12 @@ class TopicOdometry:
             self.received += 1
             if self._origin is None:
                 self._origin = pose
-            ox, oy, oyaw = self._origin
-            dx, dy = pose[0] - ox, pose[1] - oy
-            c, s = math.cos(oyaw), math.sin(oyaw)
-            yaw = _wrap(pose[2] - oyaw)
+            x, y, yaw = relative(self._origin, pose)
             if self._pose is not None:
-                yaw = self._pose[2] + _wrap(yaw - self._pose[2])
-            self._pose = (dx * c + dy * s, -dx * s + dy * c, yaw)
+                yaw = self._pose[2] + wrap(yaw - self._pose[2])
+            self._pose = (x, y, yaw)
 
     def pose(self) -> tuple[float, float, float] | None:
         with self._lock:
             return self._pose
 
-
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))

@@ -100,14 +100,9 @@ def open_serial(request: BackendRequest) -> OpenBackend:
     link = connect(path, config.serial)
     on_wheels = None
     if camera is None:
-        from roverbt.common.course import load_course
         from roverbt.hardware.sim.backend import SimCamera, SimCar, SimStepper
-        from roverbt.hardware.sim.renderer import RenderOptions
 
-        sim = config.sim
-        car = SimCar(load_course(config.course.map), request.chassis, config.camera, request.seed,
-                     RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness),
-                     texture_m_per_px=sim.texture_m_per_px, odometry_drift=sim.odometry_drift)
+        car = SimCar.from_config(config, request.chassis, request.seed)
         camera = SimCamera(car, request.now)
         stepper = SimStepper(car, threading.Event())
         threads.append(stepper)

@@ -128,6 +128,22 @@ class SimCar:
                 message = str(exc)
                 raise CourseError(message if message.startswith(who) else f"{who}: {message}") from None
 
+    @classmethod
+    def from_config(cls, config: Any, kind: str, seed: int = 0, world: CourseMap | None = None,
+                    start: tuple[float, float, float] | None = None) -> SimCar:
+        """The car as a run's configuration sets it up: the ``sim`` section's camera degradations, texture and
+        odometry drift, the ``camera`` model, and the ``course`` section's map unless ``world`` is given.
+
+        Args:
+            config: the whole configuration (a :class:`roverbt.config.Config`).
+        """
+        from roverbt.common.course import load_course
+
+        sim = config.sim
+        render = RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness)
+        return cls(world or load_course(config.course.map), kind, config.camera, seed, render,
+                   texture_m_per_px=sim.texture_m_per_px, start=start, odometry_drift=sim.odometry_drift)
+
     def devices(self) -> dict[str, object]:
         """The devices this backend offers by their protocol names (the camera is :class:`SimCamera` over the car
         in real-time runs, or :meth:`render` in lockstep)."""
@@ -271,15 +287,10 @@ class SimStepper(threading.Thread):
 
 def open_sim(request: BackendRequest) -> OpenBackend:
     """The simulated car in wall-clock time: its camera renders at 30 fps, a thread steps the world."""
-    from roverbt.common.course import load_course
-
     config = request.config
     if request.camera is not None:
         raise BackendError("the simulator renders its own camera: drop --camera, or use --backend none")
-    sim = config.sim
-    car = SimCar(load_course(config.course.map), request.chassis, config.camera, request.seed,
-                 RenderOptions(noise_std=sim.noise_std, blur_sigma=sim.blur_sigma, brightness=sim.brightness),
-                 texture_m_per_px=sim.texture_m_per_px, odometry_drift=sim.odometry_drift)
+    car = SimCar.from_config(config, request.chassis, request.seed)
     stepper = SimStepper(car, threading.Event())
 
     def summary() -> dict[str, Any]:
