@@ -4,7 +4,9 @@ In the arm's self-driving posture servo 4 stands at :data:`CAMERA_DRIVING_POSITI
 the road with the configured :class:`~roverbt.common.camera_model.CameraModel` pitch. A bus servo's 1000 steps
 cover about 240 degrees, and a larger position raises the camera towards level. The modes that watch people
 raise it to :data:`PERSON_VIEW_POSITION`: from 0.32 m up the camera then pitches about 14 degrees up, and a
-standing person 1.7 m tall is seen whole from about 1.7 m to beyond 3 m.
+standing person 1.7 m tall is seen whole from about 1.7 m to beyond 3 m. Person following, once it has measured
+the person there, raises it further to :data:`FOLLOW_VIEW_POSITION` (about 23 degrees up): the feet leave the
+view, and the head of a person 1.9 m tall stays in it to about 1.3 m.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ CAMERA_TILT_SERVO = 4
 CAMERA_DRIVING_POSITION = 250
 CAMERA_DEG_PER_STEP = 0.24
 PERSON_VIEW_POSITION = 412
+FOLLOW_VIEW_POSITION = 450
 # The pitch is held within what a camera above a ground plane (not upside down) covers.
 CAMERA_PITCH_LIMITS_DEG = (-60.0, 85.0)
 

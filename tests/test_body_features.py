@@ -26,8 +26,9 @@ from roverbt.perception.body.clothing import (
     vendor_torso_colour,
 )
 from roverbt.perception.body.distance import (
+    CONTACT_HEIGHTS_M,
     FEET_CUT_OFF_PX,
-    FOOT_HEIGHTS_M,
+    STILL_FRAMES,
     PersonDistance,
     bearing_rad,
     feet_distance_m,
@@ -72,9 +73,11 @@ def standing_joints(x: float, y: float, shoulder_z: float = SHOULDER_Z) -> np.nd
         both(i, -0.02, 0.20, 0.78)
     both(lm.LEFT_HIP, 0.0, 0.085, HIP_Z)
     both(lm.LEFT_KNEE, 0.0, 0.09, 0.48)
-    both(lm.LEFT_ANKLE, 0.0, 0.09, FOOT_HEIGHTS_M[lm.LEFT_ANKLE])
-    both(lm.LEFT_HEEL, 0.04, 0.09, FOOT_HEIGHTS_M[lm.LEFT_HEEL])
-    both(lm.LEFT_FOOT_INDEX, -0.15, 0.10, 0.02)
+    both(lm.LEFT_ANKLE, 0.0, 0.09, 0.095)
+    both(lm.LEFT_HEEL, 0.04, 0.09, 0.05)
+    # The toes where MediaPipe places those of a person facing the camera: on the ray that meets the plane
+    # CONTACT_HEIGHTS_M up at the ankles' distance (the drawn person's toes are 15 cm nearer and 2 cm up).
+    both(lm.LEFT_FOOT_INDEX, 0.0, 0.10, CONTACT_HEIGHTS_M[lm.LEFT_FOOT_INDEX])
     return j
 
 
@@ -498,7 +501,7 @@ def test_ours_fallen_with_the_body_cut_off_by_the_frame_uses_the_axis_alone():
 
 # --- distance -------------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("distance", [1.7, 2.0, 2.5])
+@pytest.mark.parametrize("distance", [1.9, 2.0, 2.5])
 @pytest.mark.parametrize("lateral", [0.0, 0.5])
 def test_feet_distance_of_a_standing_person(distance, lateral):
     pose = pose_of(standing_joints(distance, lateral))
@@ -511,26 +514,36 @@ def test_feet_distance_is_the_same_in_a_smaller_frame():
     assert feet_distance_m(pose, CAMERA) == pytest.approx(2.5, abs=0.03)
 
 
-def test_feet_distance_is_none_without_usable_feet():
+def test_feet_distance_uses_the_heel_of_a_person_facing_away():
+    joints = standing_joints(2.2, 0.0)
+    for heel, toe in ((lm.LEFT_HEEL, lm.LEFT_FOOT_INDEX), (lm.RIGHT_HEEL, lm.RIGHT_FOOT_INDEX)):
+        joints[toe] = (2.2 + 0.2, joints[toe][1], 0.02)  # toes pointing away, beyond the ankles
+        joints[heel] = (2.2, joints[heel][1], CONTACT_HEIGHTS_M[heel])  # the heel: the foot's lower end in the image
+    assert feet_distance_m(pose_of(joints), CAMERA) == pytest.approx(2.2, abs=0.03)
+
+
+def test_feet_distance_needs_both_feet_on_the_floor_side_by_side():
     joints = standing_joints(2.0, 0.0)
     vis = np.ones(33)
-    vis[[lm.LEFT_ANKLE, lm.RIGHT_ANKLE, lm.LEFT_HEEL, lm.RIGHT_HEEL]] = 0.2
-    assert feet_distance_m(pose_of(joints, visibility=vis), CAMERA) is None
-    vis[lm.LEFT_ANKLE] = 0.5  # one visible ankle is enough
+    vis[[lm.LEFT_HEEL, lm.LEFT_FOOT_INDEX]] = 0.2
+    assert feet_distance_m(pose_of(joints, visibility=vis), CAMERA) is None  # one foot unseen
+    vis[lm.LEFT_FOOT_INDEX] = 0.5
     assert feet_distance_m(pose_of(joints, visibility=vis), CAMERA) == pytest.approx(2.0, abs=0.03)
+    stride = joints.copy()
+    for i in (lm.LEFT_ANKLE, lm.LEFT_HEEL, lm.LEFT_FOOT_INDEX):
+        stride[i, 0] += 0.4  # mid-stride: the left foot 40 cm further on
+    assert feet_distance_m(pose_of(stride), CAMERA) is None
 
-    def ankle_row(x: float) -> float:
-        return float(CAMERA.points_to_pixels(standing_joints(x, 0.0)[lm.LEFT_ANKLE])[0][0, 1])
+    def toe_row(x: float) -> float:
+        return float(CAMERA.points_to_pixels(standing_joints(x, 0.0)[lm.LEFT_FOOT_INDEX])[0][0, 1])
 
-    # An ankle within FEET_CUT_OFF_PX of the frame's bottom is not trusted: walk the person in until it gets there.
+    # A foot landmark within FEET_CUT_OFF_PX of the frame's bottom is not trusted: walk the person in until it is.
     near = 2.5
-    while ankle_row(near) < CAMERA.height - FEET_CUT_OFF_PX + 1.0:
+    while toe_row(near) < CAMERA.height - FEET_CUT_OFF_PX + 1.0:
         near -= 0.005
-    assert ankle_row(near) > CAMERA.height - FEET_CUT_OFF_PX
-    vis = np.zeros(33)
-    vis[lm.LEFT_ANKLE] = 1.0
-    assert feet_distance_m(pose_of(standing_joints(near, 0.0), visibility=vis), CAMERA) is None
-    assert feet_distance_m(pose_of(standing_joints(near + 0.1, 0.0), visibility=vis), CAMERA) is not None
+    assert toe_row(near) > CAMERA.height - FEET_CUT_OFF_PX
+    assert feet_distance_m(pose_of(standing_joints(near, 0.0)), CAMERA) is None
+    assert feet_distance_m(pose_of(standing_joints(near + 0.1, 0.0)), CAMERA) is not None
 
 
 @pytest.mark.parametrize(("x", "y"), [(2.5, 0.0), (2.0, 0.6), (3.0, -0.8), (1.6, 0.3)])
@@ -539,45 +552,55 @@ def test_bearing_is_the_horizontal_angle_to_the_body_positive_left(x, y):
     assert bearing_rad(pose_of(standing_joints(x, y)), CAMERA) == pytest.approx(expected, abs=1e-3)
 
 
-def test_person_distance_falls_back_to_the_torso_when_the_feet_leave_the_frame():
-    tracker = PersonDistance()
-    for x in (3.0, 2.6, 2.2, 1.9, 1.6):  # walking in with the feet in view: calibrates the torso
-        assert tracker.update(pose_of(standing_joints(x, 0.1)), CAMERA) == pytest.approx(x, abs=0.03)
-    assert tracker.torso_m == pytest.approx(SHOULDER_Z - HIP_Z, rel=0.05)
-    for x in (1.25, 1.15, 1.05):  # the heels below the frame (MediaPipe still places the shoulders above it)
-        pose = pose_of(standing_joints(x, 0.1))
-        assert feet_distance_m(pose, CAMERA) is None
-        assert tracker.update(pose, CAMERA) == pytest.approx(x, rel=0.10)
+def register(ranger: PersonDistance, joints: np.ndarray, frames: int, camera: CameraModel = CAMERA) -> int:
+    """Feeds the same frame ``frames`` times to ``ranger.register``; how many it measured."""
+    return sum(ranger.register(pose_of(joints, camera), camera) for _ in range(frames))
 
 
-def test_person_distance_with_the_feet_hidden_uses_its_torso_guess_until_calibrated():
+def test_registering_measures_the_torso_of_a_person_standing_still_and_the_torso_ranges_after():
+    ranger = PersonDistance(register_frames=10)
+    assert ranger.update(pose_of(standing_joints(2.0, 0.1)), CAMERA) is None  # nothing to range by yet
+    assert register(ranger, standing_joints(2.0, 0.1), STILL_FRAMES - 1) == 0  # not still for long enough yet
+    register(ranger, standing_joints(2.0, 0.1), 10)
+    assert ranger.registered and len(ranger.samples) == 10
+    assert ranger.torso_m == pytest.approx(SHOULDER_Z - HIP_Z, rel=0.03)
+    raised = replace(CAMERA, pitch_deg=-23.0)  # following: the camera higher, the feet out of view
+    for x, y in ((1.2, 0.0), (1.5, 0.2), (2.5, -0.3)):
+        pose = pose_of(standing_joints(x, y), raised)
+        assert ranger.update(pose, raised) == pytest.approx(x, rel=0.03)
+    ranger.reset()
+    assert ranger.torso_m is None and not ranger.registered
+
+
+def test_registering_skips_a_person_who_moves_whose_head_is_cut_or_whose_feet_are_hidden():
+    walking = PersonDistance(register_frames=1)
+    assert not any(walking.register(pose_of(standing_joints(2.0 + 0.05 * i, 0.0)), CAMERA) for i in range(12))
+    cut = PersonDistance(register_frames=1)
+    tall = standing_joints(1.9, 0.0)
+    tall[:, 2] *= 1.25  # 2.1 m tall at 1.9 m: the nose above the frame's top
+    assert register(cut, tall, 12) == 0
+    hidden = PersonDistance(register_frames=1)
     vis = np.ones(33)
-    vis[[lm.LEFT_ANKLE, lm.RIGHT_ANKLE, lm.LEFT_HEEL, lm.RIGHT_HEEL]] = 0.0
-    hidden = pose_of(standing_joints(2.0, 0.0), visibility=vis)
-    guess = PersonDistance(torso_m=0.97)  # twice the real torso: twice as far
-    assert guess.update(hidden, CAMERA) == pytest.approx(CAMERA.mount_x_m + 2.0 * (2.0 - CAMERA.mount_x_m),
-                                                         rel=0.02)
-    guess.update(pose_of(standing_joints(2.5, 0.0)), CAMERA)
-    assert guess.update(hidden, CAMERA) == pytest.approx(2.0, rel=0.02)
-    guess.reset()
-    assert guess.torso_m == 0.97
+    vis[[lm.LEFT_HEEL, lm.LEFT_FOOT_INDEX, lm.RIGHT_HEEL, lm.RIGHT_FOOT_INDEX]] = 0.0
+    assert not any(hidden.register(pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA) for _ in range(12))
+    assert register(hidden, standing_joints(2.0, 0.0), STILL_FRAMES) == 1  # the feet back in view, still
 
 
-def test_person_distance_averages_its_torso_measurements():
-    tracker = PersonDistance()
-    for torso in (0.45, 0.55):
-        tracker.update(pose_of(standing_joints(2.5, 0.0, shoulder_z=HIP_Z + torso)), CAMERA)
-    assert tracker.torso_m == pytest.approx(0.50, abs=0.01)  # the first measurements are averaged evenly
-    for _ in range(30):
-        tracker.update(pose_of(standing_joints(2.5, 0.0, shoulder_z=HIP_Z + 0.55)), CAMERA)
-    assert tracker.torso_m == pytest.approx(0.55, abs=0.01)  # and old ones fade
+def test_the_registered_torso_is_the_median_of_its_measurements():
+    ranger = PersonDistance(register_frames=3)
+    register(ranger, standing_joints(2.2, 0.0, shoulder_z=HIP_Z + 0.45), STILL_FRAMES)
+    register(ranger, standing_joints(2.2, 0.0, shoulder_z=HIP_Z + 0.50), 1)
+    register(ranger, standing_joints(2.2, 0.0, shoulder_z=HIP_Z + 0.80), 1)  # one bad frame of three
+    assert ranger.registered and ranger.samples[0] == pytest.approx(0.45, rel=0.03)
+    assert ranger.samples[2] == pytest.approx(0.80, rel=0.03)
+    assert ranger.torso_m == pytest.approx(0.50, rel=0.03)
 
 
 def test_person_distance_is_none_without_shoulders_or_hips():
+    ranger = PersonDistance(register_frames=1)
+    register(ranger, standing_joints(2.0, 0.0), STILL_FRAMES)
     vis = np.ones(33)
-    vis[[lm.LEFT_ANKLE, lm.RIGHT_ANKLE, lm.LEFT_HEEL, lm.RIGHT_HEEL]] = 0.0
     vis[[lm.LEFT_HIP, lm.RIGHT_HIP]] = 0.1
-    assert PersonDistance().update(pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA) is None
+    assert ranger.update(pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA) is None
     vis[lm.RIGHT_HIP] = 0.9  # one hip is enough
-    assert PersonDistance(torso_m=SHOULDER_Z - HIP_Z).update(
-        pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA) == pytest.approx(2.0, rel=0.05)
+    assert ranger.update(pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA) == pytest.approx(2.0, rel=0.03)

@@ -319,30 +319,60 @@ def follow_state():
     return _read(body_keys.FOLLOW)
 
 
-def following(**settings) -> TreeHarness:
-    """The person-following tree with the camera at 412, the tilt the hand-made poses' distances are worked out
-    for (the mode's default is a little higher)."""
-    return TreeHarness("person-following", person_following={"camera_servo_position": 412, **settings})
+def following(registered: bool = True, **settings) -> TreeHarness:
+    """The person-following tree with the camera at 412 to register and to follow (the tilt the hand-made poses'
+    distances are worked out for; the mode follows with it higher), settled, and with the standing person of
+    :func:`pose` registered (2.3 m from the camera) unless ``registered`` is false."""
+    h = TreeHarness("person-following", person_following={"camera_servo_position": 412,
+                                                          "register_servo_position": 412, **settings})
+    settle(h)
+    if registered:
+        follow(h, pose(), h.config.person_following.register_frames + 6)
+        settle(h)  # the camera's second tilt
+    return h
 
 
 def follow(h: TreeHarness, p, n: int) -> None:
     frames(h, [p] * n)
 
 
+def test_registration_holds_the_car_still_until_the_person_has_stood_still_then_beeps_once():
+    h = following(registered=False)
+    h.tick(n=10)
+    assert moving(h) == [] and follow_state().status == "registering" and not h.buzzer.beeps
+    follow(h, pose(), 4)  # not yet still for long enough
+    assert follow_state().status == "registering"
+    follow(h, pose(), h.config.person_following.register_frames + 2)
+    assert follow_state().status == "waiting"
+    assert [(b.frequency_hz, b.duration_s) for b in h.buzzer.beeps] == [(1900.0, 0.2)]
+    assert moving(h) == []  # the car stood still throughout
+    settle(h)
+    follow(h, pose(), 20)  # now it follows: 2.3 m from the camera, 0.8 m beyond the set-point
+    state = follow_state()
+    assert state.status == "following" and state.distance_m == pytest.approx(2.3, abs=0.03)
+    assert h.last_command[0] > 0.1 and h.last_command[2] == pytest.approx(0.0, abs=1e-6)
+    assert len(h.buzzer.beeps) == 1
+
+
+def test_registration_never_ends_while_the_feet_are_out_of_view():
+    h = following(registered=False)
+    follow(h, pose(shift_y=60), 40)  # the feet below the frame's bottom
+    assert follow_state().status == "registering" and moving(h) == [] and not h.buzzer.beeps
+
+
 def test_following_waits_without_a_person_and_drives_towards_one_beyond_the_set_point():
     h = following()
-    settle(h)
+    frames(h, [None] * 5)  # registered, and then nobody
     h.tick(n=10)
     assert moving(h) == [] and follow_state().status == "waiting"
-    follow(h, pose(), 20)  # about 2 m from the camera: 0.5 m beyond the set-point
+    follow(h, pose(), 20)
     state = follow_state()
-    assert state.status == "following" and state.distance_m == pytest.approx(1.98, abs=0.05)
+    assert state.status == "following" and state.distance_m == pytest.approx(2.3, abs=0.03)
     assert h.last_command[0] > 0.1 and h.last_command[2] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_following_turns_towards_a_person_to_the_left():
     h = following()
-    settle(h)
     follow(h, pose(shift_x=-150, shift_y=20), 10)  # left of the image's centre, near the set-point
     assert follow_state().bearing_rad > 0.2
     assert h.last_command[2] > 0.2
@@ -350,11 +380,11 @@ def test_following_turns_towards_a_person_to_the_left():
 
 def test_following_holds_still_at_the_set_point_and_never_drives_at_a_person_too_close():
     h = following()
-    settle(h)
-    follow(h, pose(shift_y=20), 30)  # at the set-point (1.53 m)
+    near_set_point = pose(scale=1.5, shift_y=-10)  # the torso half as tall again: 1.5 m
+    follow(h, near_set_point, 30)
+    assert follow_state().distance_m == pytest.approx(1.5, abs=0.03)
     assert abs(h.last_command[0]) < 0.05
     near = following(back_off=False)
-    settle(near)
     follow(near, pose(scale=2.6, shift_y=-40), 20)  # the torso fills the frame: well inside the safety distance
     assert follow_state().distance_m < 0.9 and follow_state().status == "too close"
     assert all(c[0] <= 0.0 for c in near.commands) and near.last_command[0] == 0.0
@@ -362,14 +392,12 @@ def test_following_holds_still_at_the_set_point_and_never_drives_at_a_person_too
 
 def test_following_backs_off_from_a_person_too_close():
     h = following()
-    settle(h)
     follow(h, pose(scale=2.6, shift_y=-40), 20)
     assert h.last_command[0] <= -0.1 + 1e-9
 
 
 def test_following_stops_when_the_person_is_lost():
     h = following()
-    settle(h)
     follow(h, pose(), 20)
     assert h.last_command[0] > 0.1
     lost_at = h.now
@@ -381,20 +409,25 @@ def test_following_stops_when_the_person_is_lost():
 
 def test_the_vendor_law_does_nothing_within_its_dead_band_and_full_speed_outside_it():
     h = following(rule="vendor")
-    settle(h)
-    follow(h, pose(shift_y=20), 10)  # 1.53 m: inside 1.5 +- 0.15
+    follow(h, pose(scale=1.55, shift_y=-10), 10)  # 1.45 m: inside 1.5 +- 0.15
     assert h.last_command[0] == 0.0
-    follow(h, pose(), 10)  # 1.98 m: 48 cm out -> 4.8 m/s asked, 0.4 given
+    follow(h, pose(), 10)  # 2.3 m: 80 cm out -> 8 m/s asked, 0.4 given
     assert h.last_command[0] == pytest.approx(0.4)
 
 
 def test_stopping_the_tree_while_following_stops_the_car():
     h = following()
-    settle(h)
     follow(h, pose(), 20)
     assert h.last_command[0] > 0.0
     h.shutdown()
     assert h.last_command == (0.0, 0.0, 0.0)
+
+
+def test_stopping_the_tree_while_registering_leaves_the_car_stopped():
+    h = following(registered=False)
+    follow(h, pose(), 6)
+    h.shutdown()
+    assert h.last_command == (0.0, 0.0, 0.0) and moving(h) == []
 
 
 def test_our_rule_sees_a_knee_raised_towards_the_camera_that_the_vendors_ratio_misses():

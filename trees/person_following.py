@@ -1,16 +1,20 @@
-"""``person-following``: the car keeps a set distance from a person and faces them, on the pose.
+"""``person-following``: the car registers a person's size, then keeps a set distance from them and faces them.
 
-The distance comes from where the person's feet meet the floor (the camera model) or, with the feet out of view,
-from the torso's size; the car drives at the person's own pace plus a share of the distance error, turns towards
-them (an Ackermann car steers), and stops when the person is lost or nearer than the safety distance (see
-:mod:`roverbt.actions.body.following`). ``--rule vendor`` uses the vendor's law (a dead band, then full speed).
-In the simulator the mode runs on the ``people`` course; ``--trials N`` plays N walks of 60 s.
+Registration: the camera tilts to see a standing person whole, and with the car still the person's torso is
+measured from where their feet stand while they stand still about 2 m away (a beep says it is done). Following:
+the camera tilts higher (the head stays in view up close), the distance comes from the torso's size in each frame,
+and the car drives at the person's own pace plus a share of the distance error, turns towards them (an Ackermann
+car steers), and stops when the person is lost or nearer than the safety distance (see
+:mod:`roverbt.actions.body.following`). ``--rule vendor`` uses the vendor's law (a dead band, then full speed) on
+the same distance. In the simulator the mode runs on the ``people`` course; ``--trials N`` plays N walks of 60 s.
 
 Tree::
 
-    Person following (sequence)
-      Raise the camera            (once)
-      Follow the person           (RUNNING; stops when lost or too close)
+    Person following (sequence with memory)
+      Tilt the camera to register  (once)
+      Register the person          (RUNNING, the car still, until measured; then a beep)
+      Tilt the camera to follow    (once)
+      Follow the person            (RUNNING; stops when lost or too close)
 """
 
 from __future__ import annotations
@@ -18,23 +22,37 @@ from __future__ import annotations
 import py_trees
 
 from roverbt.actions.body.config import RULE_OPTION_HELP, RULES, PersonFollowingConfig
-from roverbt.actions.body.following import FollowPerson
-from roverbt.actions.servos import with_camera_raised
+from roverbt.actions.body.following import FollowPerson, RegisterPerson
+from roverbt.actions.servos import MoveServos
 from roverbt.common.camera_tilt import tilted
 from roverbt.modes import BuildContext, ModeSpec, RunOption
+from roverbt.perception.body.distance import PersonDistance
 
 
 def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
     config: PersonFollowingConfig = ctx.config.person_following
-    camera = tilted(ctx.config.camera, config.camera_servo_position)
-    return with_camera_raised(ctx.robot, ctx.clock, config.camera_servo, config.camera_servo_position,
-                              config.camera_servo_s, FollowPerson(ctx.robot, ctx.clock, config, camera),
-                              "Person following")
+    ranger = PersonDistance(config.register_frames)
+    follow_camera = tilted(ctx.config.camera, config.camera_servo_position)
+    children: list[py_trees.behaviour.Behaviour] = []
+    if ctx.robot.servos is None:  # the camera stays where it is: assumed at the following tilt
+        children.append(RegisterPerson(ctx.robot, ctx.clock, config, follow_camera, ranger))
+    else:
+        children += [
+            MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.register_servo_position},
+                       config.camera_servo_s, "Tilt the camera to register"),
+            RegisterPerson(ctx.robot, ctx.clock, config, tilted(ctx.config.camera, config.register_servo_position),
+                           ranger),
+            MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.camera_servo_position},
+                       config.camera_servo_s, "Tilt the camera to follow"),
+        ]
+    children.append(FollowPerson(ctx.robot, ctx.clock, config, follow_camera, ranger))
+    return py_trees.composites.Sequence("Person following", memory=True, children=children)
 
 
 MODE = ModeSpec(
     name="person-following",
-    description="keeps a set distance from a person and faces them; stops when they are lost or too close",
+    description="registers a person's size, then keeps a set distance from them and faces them; stops when they are "
+                "lost or too close",
     build=build,
     config=PersonFollowingConfig,
     workers=("body-pose",),

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roverbt.common.camera_tilt import CAMERA_TILT_SERVO, PERSON_VIEW_POSITION
+from roverbt.common.camera_tilt import CAMERA_TILT_SERVO, FOLLOW_VIEW_POSITION, PERSON_VIEW_POSITION
 
 RULES = ("vendor", "ours")
 RULE_OPTION_HELP = ("the mode's rule: vendor (the vendor course's) or ours (see the mode's section in "
@@ -212,6 +212,13 @@ class PersonFollowingConfig:
             ``vendor_max_m_s`` (in effect full speed or nothing), and ``wz = 0.002 x (image centre - body
             centre, px)`` within +-0.8 when more than 30 px off centre.
         set_point_m: the distance to keep from the camera to the person.
+        register_servo_position: before following, the mode tilts the camera here (14 degrees up by default) and,
+            the car still, measures the person's torso from where their feet stand (see
+            :mod:`roverbt.perception.body.distance`) while they stand still, feet and face in view (about 1.8 to
+            3 m away); then it tilts the camera to ``camera_servo_position`` (23 degrees up: the head stays in
+            view to about 1.2 m) and ranges by the torso.
+        register_frames: how many still frames the registration measures (their median is the torso).
+        registered_hz, registered_s: the beep that says the person is registered.
         safety_m: closer than this, the car stops (and backs off with ``ours`` only when ``back_off`` is set).
         back_off: ours: back away (at most ``max_speed_m_s``) while the person is nearer than the set-point.
         lost_s: no person for this long stops the car.
@@ -220,11 +227,15 @@ class PersonFollowingConfig:
         max_speed_m_s, max_accel_m_s2: ours: speed and acceleration limits.
         max_turn_rad_s: ours: turn-rate limit.
         vendor_dead_band_m, vendor_max_m_s: see ``rule``.
-        camera_servo, camera_servo_position, camera_servo_s: as in ``fall_alarm``.
+        camera_servo, camera_servo_position, camera_servo_s: as in ``fall_alarm`` (the position while following).
     """
 
     rule: str = "ours"
     set_point_m: float = 1.5
+    register_servo_position: int = PERSON_VIEW_POSITION
+    register_frames: int = 10
+    registered_hz: float = 1900.0
+    registered_s: float = 0.2
     safety_m: float = 0.9
     back_off: bool = True
     lost_s: float = 0.15
@@ -236,12 +247,17 @@ class PersonFollowingConfig:
     vendor_dead_band_m: float = 0.15
     vendor_max_m_s: float = 0.4
     camera_servo: int = CAMERA_TILT_SERVO
-    camera_servo_position: int = PERSON_VIEW_POSITION
+    camera_servo_position: int = FOLLOW_VIEW_POSITION
     camera_servo_s: float = 0.5
 
     def __post_init__(self) -> None:
         _check_rule("person_following", self.rule)
         _check_camera("person_following", self.camera_servo, self.camera_servo_position, self.camera_servo_s)
+        if not 0 <= self.register_servo_position <= 1000:
+            raise ValueError("person_following.register_servo_position must lie in 0..1000")
+        if self.register_frames < 1:
+            raise ValueError("person_following.register_frames must be 1 or more")
+        _check_positive("person_following", registered_hz=self.registered_hz, registered_s=self.registered_s)
         _check_positive("person_following", set_point_m=self.set_point_m, safety_m=self.safety_m,
                         lost_s=self.lost_s, kp_distance=self.kp_distance, kp_bearing=self.kp_bearing,
                         max_speed_m_s=self.max_speed_m_s, max_accel_m_s2=self.max_accel_m_s2,

@@ -1,12 +1,14 @@
-"""Person following on the pose: keep a set distance from the person, facing them; stop when they are lost or
-too close.
+"""Person following on the pose: register the person's size, then keep a set distance from them, facing them; stop
+when they are lost or too close.
 
-Each new pose frame gives the person's distance (:class:`roverbt.perception.body.distance.PersonDistance`: where
-the feet meet the floor, else the torso's size) and bearing. ``ours`` (see
-:class:`~roverbt.actions.body.config.PersonFollowingConfig`) filters the distance (an alpha-beta filter, which
-also estimates how fast it changes), drives at the person's own speed plus a share of the distance error, limited
-in speed and acceleration, and turns towards the bearing; ``vendor`` is the vendor's law on the same distance.
-Without a person for ``lost_s`` the car stops; nearer than ``safety_m`` it never drives towards the person.
+:class:`RegisterPerson` holds the car still while the person stands in front of it, feet in view, and measures
+their torso (:class:`roverbt.perception.body.distance.PersonDistance`: from where the feet meet the floor); then
+:class:`FollowPerson` ranges by the torso in each new pose frame, with the camera raised so that the head stays
+in view up close. ``ours`` (see :class:`~roverbt.actions.body.config.PersonFollowingConfig`) filters the distance
+(an alpha-beta filter, which also estimates how fast it changes), drives at the person's own speed plus a share of
+the distance error, limited in speed and acceleration, and turns towards the bearing; ``vendor`` is the vendor's
+law on the same distance. Without a person for ``lost_s`` the car stops; nearer than ``safety_m`` it never drives
+towards the person.
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ class FollowState:
     """Person following's state.
 
     Attributes:
-        status: ``waiting`` (no person yet), ``following``, ``too close`` or ``lost``.
+        status: ``registering`` (measuring the person, the car still), ``waiting`` (registered, no person seen
+            since), ``following``, ``too close`` or ``lost``.
         distance_m: the filtered horizontal distance from the camera to the person (None: not known).
         closing_m_s: how fast that distance shrinks (the filter's estimate), m/s.
         bearing_rad: the person's bearing, positive to the left (None: not known).
@@ -91,6 +94,52 @@ class DistanceFilter:
         self.distance, self.rate = None, 0.0
 
 
+REGISTER_HINT = "stand still about 2 m in front of the car, feet and face in view"
+
+
+class RegisterPerson(py_trees.behaviour.Behaviour):
+    """Holds the car still and measures the person's torso from the feet (:meth:`PersonDistance.register`) in each
+    new pose frame; SUCCESS once ``ranger.registered``, RUNNING before (writing ``/body/follow`` with the status
+    ``registering``); the car stays stopped throughout, and one beep (when the robot has a buzzer) says the person
+    is registered.
+
+    Args:
+        robot: the robot.
+        clock: the run's clock.
+        config: the mode's settings (the beep).
+        camera: the camera model at the registration's tilt.
+        ranger: the ranger to register (shared with :class:`FollowPerson`).
+    """
+
+    def __init__(self, robot: Robot, clock: Clock, config: PersonFollowingConfig, camera: CameraModel,
+                 ranger: PersonDistance, name: str = "Register the person") -> None:
+        super().__init__(name)
+        self.robot, self.clock, self.config, self.camera, self.ranger = robot, clock, config, camera, ranger
+        self.bb = self.attach_blackboard_client(name=name)
+        self.bb.register_key(key=keys.POSE.path, access=Access.READ)
+        self.bb.register_key(key=body_keys.FOLLOW.path, access=Access.WRITE)
+        self.frames = NewFrames(self.bb, keys.POSE, clock)
+
+    def update(self) -> Status:
+        self.robot.stop(self)
+        obs = self.frames.next()
+        if obs is not None and obs.value is not None:
+            self.ranger.register(obs.value, self.camera)
+        done = self.ranger.registered
+        if done and self.robot.buzzer is not None:
+            self.robot.sound(self, self.config.registered_hz, self.config.registered_s)
+        state = FollowState("waiting" if done else "registering")
+        self.bb.set(body_keys.FOLLOW.path, Stamped(state, self.clock.now()), overwrite=True)
+        n, need = len(self.ranger.samples), self.ranger.register_frames
+        self.feedback_message = (f"registered: torso {self.ranger.torso_m:.3f} m" if done
+                                 else f"registering ({n}/{need}): {REGISTER_HINT}")
+        return Status.SUCCESS if done else Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            self.robot.release(self)
+
+
 class FollowPerson(py_trees.behaviour.Behaviour):
     """Follows the person in ``/perception/pose``; RUNNING always, writes ``/body/follow`` every tick. Preempted,
     it stops the car.
@@ -100,10 +149,11 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         clock: the run's clock.
         config: the mode's settings.
         camera: the camera model at the mode's camera tilt.
+        ranger: the person's registered ranger (see :class:`RegisterPerson`).
     """
 
     def __init__(self, robot: Robot, clock: Clock, config: PersonFollowingConfig, camera: CameraModel,
-                 name: str = "Follow the person") -> None:
+                 ranger: PersonDistance, name: str = "Follow the person") -> None:
         super().__init__(name)
         self.robot, self.clock, self.config, self.camera = robot, clock, config, camera
         self.bb = self.attach_blackboard_client(name=name)
@@ -111,7 +161,7 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.ODOMETRY.path, access=Access.READ)
         self.bb.register_key(key=body_keys.FOLLOW.path, access=Access.WRITE)
         self.frames = NewFrames(self.bb, keys.POSE, clock)
-        self.ranger = PersonDistance()
+        self.ranger = ranger
         self.filter = DistanceFilter()
         self.state = FollowState()
         self._seen_at: float | None = None

@@ -1,81 +1,97 @@
 """How far ahead a person stands, and at what bearing: for following someone with the camera pitched up.
 
-From the feet when they are in the frame: each visible heel and ankle's ray meets the horizontal plane at that
-landmark's height above the floor (:data:`FOOT_HEIGHTS_M`; projecting MediaPipe's ankle, about 9.5 cm up, onto
-the floor itself would put it about 40 % too far away from a camera 0.32 m up). When the feet leave the frame
-(closer than about 1.5 m with the person-viewing pitch), from the torso's size: :class:`PersonDistance` learns
-the person's torso length while the feet are seen and then reads the distance off the rays through the shoulders
-and the hips.
+Two measurements, each where it is good:
 
-The torso fallback models the torso as upright: a vertical segment ``torso_m`` long at horizontal distance
-``rho`` from the camera spans ``rho * (tan e_shoulders - tan e_hips)`` in height, ``e`` being each ray's angle
-above the horizontal. This is the pinhole ``fy * torso_m / torso_px`` with the pitched camera's foreshortening
-corrected exactly, wherever the torso is in the frame.
+- **The feet** (:func:`feet_distance_m`): each foot's sole meets the floor, and the camera's height scales the
+  ray through it. MediaPipe's heel and toe landmarks are not at the sole's height, and which end of the foot is
+  nearer the camera depends on the way the person faces: the ray through the foot's lower end in the image (the
+  toe of a person facing the car, the heel of one walking away) meets the plane :data:`CONTACT_HEIGHTS_M` up at
+  the ankle's distance. Measured on the simulator's drawn person standing 1.5-3.5 m away (heights 1.6-1.9 m, the
+  camera 0.32 m up, pitched 4-14 degrees up): within about 1.5 cm of height, 2-3 % of the distance at 2 m. It
+  needs the person standing on both feet: a walker's lifted heels put it 10-15 % too far, and no pitch of the
+  camera's 53 degree field of view shows the feet and the face of a tall person as near as 1.5 m.
+- **The torso** (:meth:`PersonDistance.update`): once the torso's length is known, the rays through the shoulders
+  and the hips give the distance in every frame, whatever the legs do. The torso is modelled as upright: a
+  vertical segment ``torso_m`` long at horizontal distance ``rho`` spans ``rho * (tan e_shoulders - tan e_hips)``
+  in height, ``e`` being each ray's angle above the horizontal (the pinhole ``fy * torso_m / torso_px`` with the
+  pitched camera's foreshortening corrected exactly, wherever the torso is in the frame).
 
-Measured on the simulator's drawn person (MediaPipe Pose, camera 0.32 m up pitched 13.9 deg up, standing 1.5-3.5
-m from the camera, straight ahead or 0.4-0.6 m aside): the feet distance was off by -0.19..+0.41 m (sd 7 %),
-MediaPipe's few pixels of error on feet seen at a grazing angle; the torso estimate, calibrated on the farther
-frames, by -8..+8 % (+14 % right after a single bad calibration), bearings by under 0.3 deg.
+:class:`PersonDistance` learns the torso from the feet while the person **stands still on both feet** (a
+registration: the person-following mode asks for it before it follows). MediaPipe's own torso, measured with the
+truth on the drawn person, is about 3 % longer near the frame's top edge than in its middle, so registering
+with the camera 14 degrees up about 2 m away and following with it 23 degrees up about 1.5 m away keeps the torso
+at the same place in the frame: the two measured lengths agree within 1 %.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
 from roverbt.common.camera_model import CameraModel
 from roverbt.perception.body.geometry import camera_pixels, elevation_tan, rays
 from roverbt.perception.body.landmarks import (
-    LEFT_ANKLE,
+    LEFT_FOOT_INDEX,
     LEFT_HEEL,
     LEFT_HIP,
     LEFT_SHOULDER,
-    RIGHT_ANKLE,
+    NOSE,
+    RIGHT_FOOT_INDEX,
     RIGHT_HEEL,
     RIGHT_HIP,
     RIGHT_SHOULDER,
 )
 from roverbt.perception.human.results import VISIBLE, PoseLandmarks
 
-# Where MediaPipe puts each foot landmark above the floor, measured on the simulator's drawn person standing 1.75-3.5
-# m away (means of 21 frames; sd 1.5 cm): above the joints themselves (its ankle joint is at 0.066 m, 0.039 of
-# the height after Drillis and Contini, its heel's back at 0.017).
-FOOT_HEIGHTS_M: dict[int, float] = {LEFT_ANKLE: 0.095, RIGHT_ANKLE: 0.095, LEFT_HEEL: 0.05, RIGHT_HEEL: 0.05}
-FOOT_OF = {LEFT_ANKLE: "left", LEFT_HEEL: "left", RIGHT_ANKLE: "right", RIGHT_HEEL: "right"}
-FEET_CUT_OFF_PX = 24.0  # a foot landmark this close to the frame's bottom may be cut off, or placed by MediaPipe
-# beyond the frame and clipped: grazing and unreliable
-TORSO_SMOOTHING = 0.05  # the least weight of a new torso measurement (the first 20 are averaged evenly)
-PREFER_TORSO_AFTER = 20  # torso measurements after which the torso ranges even with the feet in view: its rows are
-# a few pixels steadier than feet seen at a grazing angle (sd about 2 % against about 15 % at 1.5 m on the drawn
-# person), and the feet keep calibrating it
+# The height (m) of the plane where the ray through a foot's lower end in the image meets the ankle's distance,
+# measured on the simulator's drawn person (means over people 1.6-1.9 m tall, 1.5-3.5 m away; sd about 8 mm): the
+# toe of a person facing the car, the heel of one facing away.
+CONTACT_HEIGHTS_M: dict[int, float] = {LEFT_FOOT_INDEX: 0.0, RIGHT_FOOT_INDEX: 0.0, LEFT_HEEL: 0.013,
+                                       RIGHT_HEEL: 0.013}
+FEET: tuple[tuple[int, int], ...] = ((LEFT_HEEL, LEFT_FOOT_INDEX), (RIGHT_HEEL, RIGHT_FOOT_INDEX))
+FEET_CUT_OFF_PX = 12.0  # a foot landmark this close to the frame's bottom may be cut off, or placed beyond the frame
+FEET_APART_M = 0.15  # feet further apart than this in distance from the camera: mid-stride (one may be lifted)
+TOP_MARGIN_PX = 10.0  # a nose nearer the frame's top than this: the head is cut, and MediaPipe's fit of the body
+# (its feet included) is off by up to 18 %
+STILL_M = 0.03  # registering: each foot within this of its mean place over ...
+STILL_FRAMES = 5  # ... this many frames in a row (the car still too: the places are in the car's frame)
+
+
+def feet_points(pose: PoseLandmarks, camera: CameraModel) -> np.ndarray | None:
+    """Where each foot stands on the floor: (2, 2) car-frame points, left foot first, each from the ray through the
+    foot's lower end in the image (heel or toe, whichever is visible and lower) at its :data:`CONTACT_HEIGHTS_M`.
+
+    Returns:
+        None unless both feet show a visible (>= 0.5) heel or toe, none of those within FEET_CUT_OFF_PX of the
+        frame's bottom, and each ray meets its plane ahead.
+    """
+    px = camera_pixels(pose, camera)
+    points = []
+    for foot in FEET:
+        seen = [i for i in foot if pose.visibility[i] >= VISIBLE]
+        if not seen or any(px[i, 1] >= camera.height - FEET_CUT_OFF_PX for i in seen):
+            return None
+        lower = max(seen, key=lambda i: px[i, 1])
+        point = camera.pixels_to_plane(px[lower], CONTACT_HEIGHTS_M[lower])[0]
+        if not np.all(np.isfinite(point)):
+            return None
+        points.append(point)
+    return np.array(points)
 
 
 def feet_distance_m(pose: PoseLandmarks, camera: CameraModel) -> float | None:
-    """The forward distance (car frame x, metres) of the person's feet.
-
-    Each visible (>= 0.5) heel and ankle is placed where its ray meets the plane at its height above the floor
-    (the back of the feet, about 3 cm behind the ankles of a person facing the car); each foot's distance is the
-    mean of its points, and the nearer foot's is returned (the foot on the floor: one lifted in a step seems
-    further away).
-
-    Returns:
-        Metres ahead of the chassis centre, or None when no heel or ankle is visible, one of those used lies
-        within FEET_CUT_OFF_PX of the frame's bottom edge, or a ray never reaches its plane.
-    """
-    px = camera_pixels(pose, camera)
-    feet: dict[int, list[float]] = {}
-    for index, height in FOOT_HEIGHTS_M.items():
-        if pose.visibility[index] < VISIBLE:
-            continue
-        if px[index, 1] >= camera.height - FEET_CUT_OFF_PX:
-            return None
-        point = camera.pixels_to_plane(px[index], height)[0]
-        if not np.all(np.isfinite(point)):
-            return None
-        feet.setdefault(FOOT_OF[index], []).append(float(point[0]))
-    # The nearer foot is the one on the floor: a foot lifted in a step is higher, so its landmarks seem further.
-    return min(float(np.mean(xs)) for xs in feet.values()) if feet else None
+    """The forward distance (car frame x, metres ahead of the chassis centre) of the person's ankles: the mean of
+    :func:`feet_points`; None without both feet, or with one further than the other from the camera by more than
+    FEET_APART_M (mid-stride)."""
+    points = feet_points(pose, camera)
+    if points is None:
+        return None
+    ranges = np.hypot(points[:, 0] - camera.mount_x_m, points[:, 1])
+    if abs(float(ranges[0] - ranges[1])) > FEET_APART_M:
+        return None
+    return float(points[:, 0].mean())
 
 
 def _body_centre_px(px: np.ndarray) -> np.ndarray:
@@ -98,58 +114,92 @@ def _mean_visible(px: np.ndarray, visibility: np.ndarray, pair: tuple[int, int])
     return px[seen].mean(axis=0) if seen else None
 
 
+def torso_span(pose: PoseLandmarks, camera: CameraModel) -> tuple[float, float] | None:
+    """The torso's height per metre of horizontal distance (``tan e_shoulders - tan e_hips``) and its centre's
+    azimuth (radians, positive left).
+
+    Returns:
+        None when neither shoulder or neither hip is visible, or the shoulders' ray does not rise above the hips'.
+    """
+    px = camera_pixels(pose, camera)
+    shoulders = _mean_visible(px, pose.visibility, (LEFT_SHOULDER, RIGHT_SHOULDER))
+    hips = _mean_visible(px, pose.visibility, (LEFT_HIP, RIGHT_HIP))
+    if shoulders is None or hips is None:
+        return None
+    tan_s, tan_h = elevation_tan(camera, np.stack([shoulders, hips]))
+    span = float(tan_s - tan_h)
+    if not (span > 0.0 and math.isfinite(span)):
+        return None
+    centre = rays(camera, (shoulders + hips) / 2.0)[0]
+    return span, math.atan2(float(centre[1]), float(centre[0]))
+
+
+def head_in_frame(pose: PoseLandmarks, camera: CameraModel) -> bool:
+    """Whether the nose is visible and at least TOP_MARGIN_PX below the frame's top."""
+    return pose.visibility[NOSE] >= VISIBLE and camera_pixels(pose, camera)[NOSE, 1] >= TOP_MARGIN_PX
+
+
 class PersonDistance:
-    """The distance to a followed person: from the feet while they are seen, else from the torso's size.
+    """The distance to a followed person from the torso's size, once a registration has measured the torso.
 
     Attributes:
-        torso_m: the person's torso length (shoulders' midpoint to hips' midpoint, upright), metres: the initial
-            guess until the first frame with the feet in view, then learnt: the mean of the measurements so far,
-            turning into an exponential average with weight :data:`TORSO_SMOOTHING` from the twentieth on (the
-            first measurement replaces the guess). Once :data:`PREFER_TORSO_AFTER` measurements are in, the torso
-            ranges in every frame (the feet only calibrate it).
+        torso_m: the person's torso length (shoulders' midpoint to hips' midpoint, upright) as MediaPipe places
+            them, metres: the median of the registration's measurements; None before any.
+        samples: the registration's torso measurements so far.
     """
 
-    def __init__(self, torso_m: float = 0.5) -> None:
-        self._initial_torso_m = float(torso_m)
-        self.torso_m = float(torso_m)
-        self._measurements = 0
+    def __init__(self, register_frames: int = 10) -> None:
+        self.register_frames = register_frames
+        self.torso_m: float | None = None
+        self.samples: list[float] = []
+        self._feet: deque[np.ndarray | None] = deque(maxlen=STILL_FRAMES)
+
+    @property
+    def registered(self) -> bool:
+        """Whether ``register_frames`` measurements are in (and the torso ranges)."""
+        return len(self.samples) >= self.register_frames
 
     def reset(self) -> None:
-        """Forgets the learnt torso length (another person, or lost track)."""
-        self.torso_m = self._initial_torso_m
-        self._measurements = 0
+        """Forgets the torso (another person)."""
+        self.torso_m = None
+        self.samples = []
+        self._feet.clear()
 
-    def update(self, pose: PoseLandmarks, camera: CameraModel) -> float | None:
-        """The person's forward distance (car frame x, metres) in this frame.
+    def register(self, pose: PoseLandmarks, camera: CameraModel) -> bool:
+        """Measures the torso in this frame if the person stands still on both feet, the head and the feet well
+        inside the frame: each foot within STILL_M of its mean place over the last STILL_FRAMES frames (in the
+        car's frame, so the car must be still too) and neither foot further than the other by more than
+        FEET_APART_M.
 
         Returns:
-            the torso estimate once the torso is calibrated (:data:`PREFER_TORSO_AFTER`), else
-            :func:`feet_distance_m` when it has one (and then, if a shoulder and a hip are visible, the torso
-            length is learnt from it), else the torso estimate from the guess; None without feet when neither
-            shoulder or neither hip is visible, or the shoulders' ray does not rise above the hips'.
+            Whether the frame was measured.
         """
-        px = camera_pixels(pose, camera)
-        shoulders = _mean_visible(px, pose.visibility, (LEFT_SHOULDER, RIGHT_SHOULDER))
-        hips = _mean_visible(px, pose.visibility, (LEFT_HIP, RIGHT_HIP))
-        feet = feet_distance_m(pose, camera)
-        if shoulders is None or hips is None:
-            return feet
-        tan_s, tan_h = elevation_tan(camera, np.stack([shoulders, hips]))
-        span = float(tan_s - tan_h)  # the torso's height per metre of horizontal distance
-        centre = rays(camera, (shoulders + hips) / 2.0)[0]
-        azimuth = math.atan2(float(centre[1]), float(centre[0]))
-        spanned = span > 0.0 and math.isfinite(span)
-        if feet is not None:
-            if spanned:
-                rho = (feet - camera.mount_x_m) / math.cos(azimuth)  # horizontal distance from the camera
-                self._learn(rho * span)
-            if not (spanned and self._measurements >= PREFER_TORSO_AFTER):
-                return feet
-        if not spanned:
-            return None
-        rho = self.torso_m / span
-        return camera.mount_x_m + rho * math.cos(azimuth)
+        points = feet_points(pose, camera)
+        self._feet.append(points)
+        distance = feet_distance_m(pose, camera)
+        torso = torso_span(pose, camera)
+        if distance is None or torso is None or not head_in_frame(pose, camera):
+            return False
+        if len(self._feet) < STILL_FRAMES or any(p is None for p in self._feet):
+            return False
+        places = np.array(self._feet)
+        if float(np.linalg.norm(places - places.mean(axis=0), axis=2).max()) > STILL_M:
+            return False
+        span, azimuth = torso
+        rho = (distance - camera.mount_x_m) / math.cos(azimuth)  # horizontal distance from the camera
+        self.samples.append(rho * span)
+        self.torso_m = float(np.median(self.samples))
+        return True
 
-    def _learn(self, torso_m: float) -> None:
-        self._measurements += 1
-        self.torso_m += max(TORSO_SMOOTHING, 1.0 / self._measurements) * (torso_m - self.torso_m)
+    def update(self, pose: PoseLandmarks, camera: CameraModel) -> float | None:
+        """The person's forward distance (car frame x, metres ahead of the chassis centre) in this frame, from the
+        torso.
+
+        Returns:
+            None before a registration, or without a :func:`torso_span`.
+        """
+        torso = torso_span(pose, camera)
+        if self.torso_m is None or torso is None:
+            return None
+        span, azimuth = torso
+        return camera.mount_x_m + self.torso_m / span * math.cos(azimuth)

@@ -1,14 +1,17 @@
 """Person-following trials: ``roverbt run person-following --trials N`` plays N walks of about 60 s.
 
-Each walk (drawn from the seed; in the car's start frame): the person stands at the set-point distance for 3 s,
-then walks a chain of legs for 60 s: straight on, turning (30 to 80 degrees to a side over the leg), stopping
-(2 to 4 s), and walking back towards the car (0.6 to 1.0 m, then a stop), at 0.25 to 0.4 m/s, facing the way
-they walk; at the end they step aside and through a door (out of view at once).
+Each walk (drawn from the seed; in the car's start frame): the person stands facing the car about
+``REGISTER_AT_M`` from its camera until the car beeps (registered; at most ``REGISTER_WAIT_S``), waits
+``AFTER_REGISTER_S`` while the car comes to the set-point, then walks a chain of legs for 60 s: straight on,
+turning (30 to 80 degrees to a side over the leg), stopping (2 to 4 s), and walking back towards the car (0.6 to
+1.0 m, then a stop), at 0.25 to 0.4 m/s, facing the way they walk; at the end they step aside and through a door
+(out of view at once).
 
-Scores: ``distance_error_rms_m`` (the true horizontal distance from the camera to the person minus the set-point,
-while the person is in view, after the first 3 s), ``min_distance_m``, ``lost_s`` (time the person was in view
-while the tree had lost them), ``collisions`` (the car's body within 0.2 m of the person's feet),
-``stop_after_leaving_s`` (from the moment the person is out of view to the car's standstill; the worst walk).
+Scores, from the start of the walk: ``distance_error_rms_m`` (the true horizontal distance from the camera to the
+person minus the set-point, while the person is in view), ``min_distance_m``, ``lost_s`` (time the tree had lost
+the person before they left), ``collisions`` (the car's body within 0.2 m of the person's feet),
+``stop_after_leaving_s`` (from the moment the person is out of view to the car's standstill; the worst walk),
+``registration_s`` (from the start to the registration beep; the worst walk; None: a walk never registered).
 """
 
 from __future__ import annotations
@@ -33,7 +36,9 @@ from roverbt.tools.body_trials.scenarios import people_world, play, start_pose
 CLEARANCE_M = 1.0  # a walker coming towards the car waits while the camera is nearer than this ...
 MAX_WAIT_S = 3.0  # ... for at most this long at a time (then walks on, into the car if it has not moved)
 WALK_S = 60.0
-SETTLE_S = 3.0
+REGISTER_AT_M = 2.0  # where the person stands to be registered (from the camera)
+REGISTER_WAIT_S = 10.0  # the person waits for the registration beep this long at most
+AFTER_REGISTER_S = 2.0  # ... and then this long, while the car comes to the set-point
 PERSON_RADIUS_M = 0.2
 STILL_M_S = 0.01
 WAIT_LIMIT_S = 60.0  # how much longer than scripted a walk may take with the walker waiting for the car
@@ -42,11 +47,13 @@ WAIT_LIMIT_S = 60.0  # how much longer than scripted a walk may take with the wa
 class CourteousWalker(ScriptedPerson):
     """A scripted walker who, like anyone walking up to a robot, waits instead of walking into it: while its next
     step would bring it nearer than ``CLEARANCE_M`` to the car's camera (and nearer than now), its script's clock
-    stands still, for up to ``MAX_WAIT_S`` at a time. ``script_t`` is where the script has got to."""
+    stands still, for up to ``MAX_WAIT_S`` at a time; it also stands still while ``hold()`` says so (waiting to be
+    registered). ``script_t`` is where the script has got to."""
 
-    def __init__(self, script: ScriptedPerson, car: Callable[[], tuple[float, float, float]], camera_x: float) -> None:
+    def __init__(self, script: ScriptedPerson, car: Callable[[], tuple[float, float, float]], camera_x: float,
+                 hold: Callable[[float], bool] = lambda t: False) -> None:
         super().__init__(script.path, script.poses, script.person, script.walk)
-        self._car, self._camera_x = car, camera_x
+        self._car, self._camera_x, self._hold = car, camera_x, hold
         self.script_t = 0.0
         self._t: float | None = None
         self._inside = False
@@ -59,10 +66,12 @@ class CourteousWalker(ScriptedPerson):
 
     def _advance(self, t: float) -> float:
         if self._t is None or t < self._t:
-            self._t, self.script_t = t, t
+            self._t, self.script_t = t, 0.0
             return self.script_t
         step = t - self._t
         self._t = t
+        if step > 0 and self._hold(t):
+            return self.script_t
         if step > 0:
             ahead = self.script_t + step
             blocked = self._gap(ahead) < CLEARANCE_M and self._gap(ahead) < self._gap(self.script_t)
@@ -96,14 +105,13 @@ def walks(config: Config, n: int, seed: int) -> list[Walk]:
     rng = np.random.default_rng(seed)
     world = people_world(config)
     car = start_pose(world)
-    set_point = config.person_following.set_point_m
     out = []
     for _ in range(n):
         # The walk in the car's start frame: x ahead, y left; the camera is mount_x ahead of the car's centre.
-        x, y, heading = config.camera.mount_x_m + set_point, 0.0, 0.0
-        path = [[0.0, x, y, 180.0], [SETTLE_S, x, y, 180.0]]
-        t = SETTLE_S
-        while t < SETTLE_S + WALK_S:
+        x, y, heading = config.camera.mount_x_m + REGISTER_AT_M, 0.0, 0.0
+        path = [[0.0, x, y, 180.0]]
+        t = 0.0
+        while t < WALK_S:
             kind = rng.choice(["straight", "turn", "stop", "towards"], p=[0.3, 0.35, 0.15, 0.2])
             speed = float(rng.uniform(0.25, 0.4))
             if kind == "stop":
@@ -151,6 +159,7 @@ class FollowResult:
     lost_s: float
     collisions: int
     stop_after_leaving_s: float | None
+    registered_at_s: float | None
     wall_s: float
 
 
@@ -174,7 +183,18 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
     set_point = config.person_following.set_point_m
     g = geometry(chassis)
     rec: dict[str, Any] = {"errors": [], "min": math.inf, "lost": 0.0, "collisions": 0, "left_at": None,
-                           "stopped": None, "touching": False}
+                           "stopped": None, "touching": False, "registered_at": None, "walk_from": None}
+    runner_of: dict[str, LockstepRunner] = {}
+
+    def hold(t: float) -> bool:
+        """The walker stands until the registration beep (or REGISTER_WAIT_S), then AFTER_REGISTER_S more."""
+        if rec["walk_from"] is None:
+            beeped = bool(runner_of["runner"].car.buzzer.beeps)
+            if beeped and rec["registered_at"] is None:
+                rec["registered_at"] = t
+            if beeped or t >= REGISTER_WAIT_S:
+                rec["walk_from"] = t + AFTER_REGISTER_S
+        return rec["walk_from"] is None or t < rec["walk_from"]
 
     def on_tick(r: LockstepRunner) -> None:
         now = r.clock.now()
@@ -188,7 +208,7 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
         rec["touching"] = touching
         if rec["left_at"] is None and seen and distance is not None:
             rec["min"] = min(rec["min"], distance)
-            if now >= SETTLE_S:
+            if rec["walk_from"] is not None and now >= rec["walk_from"]:
                 rec["errors"].append(distance - set_point)
         if walker["person"] is not None and walker["person"].script_t >= walk.leave_s and rec["left_at"] is None:
             rec["left_at"] = now
@@ -201,26 +221,31 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
     walker: dict[str, CourteousWalker | None] = {"person": None}
 
     def courteous(runner: LockstepRunner) -> list[CourteousWalker]:
+        runner_of["runner"] = runner
         walker["person"] = CourteousWalker(ScriptedPerson.from_dict(walk.person), lambda: runner.car.vehicle.pose,
-                                           runner.config.camera.mount_x_m)
+                                           runner.config.camera.mount_x_m, hold)
         return [walker["person"]]
 
-    played = play("person-following", config, chassis, courteous, walk.duration_s + WAIT_LIMIT_S, seed,
-                  watch=(body_keys.FOLLOW,), on_tick=on_tick)
+    longest = walk.duration_s + WAIT_LIMIT_S + REGISTER_WAIT_S + AFTER_REGISTER_S
+    played = play("person-following", config, chassis, courteous, longest, seed, watch=(body_keys.FOLLOW,),
+                  on_tick=on_tick)
     lost = 0.0
     dt = played.runner.config.sim.dt_s
     for sample in played.samples:
         follow = sample.states.get(body_keys.FOLLOW.path)
         left = rec["left_at"] if rec["left_at"] is not None else math.inf
-        if SETTLE_S <= sample.t < left and follow is not None and follow.status in ("lost", "waiting"):
+        start = rec["walk_from"] if rec["walk_from"] is not None else math.inf
+        if start <= sample.t < left and follow is not None and follow.status in ("lost", "waiting"):
             lost += dt
     stop = None if rec["stopped"] is None else rec["stopped"] - rec["left_at"]
-    return FollowResult(walk, rec["errors"], rec["min"], lost, rec["collisions"], stop, time.perf_counter() - started)
+    return FollowResult(walk, rec["errors"], rec["min"], lost, rec["collisions"], stop, rec["registered_at"],
+                        time.perf_counter() - started)
 
 
 def summarise(results: list[FollowResult]) -> dict[str, Any]:
     errors = np.array([e for r in results for e in r.errors])
     stops = [r.stop_after_leaving_s for r in results]
+    registrations = [r.registered_at_s for r in results]
     return {
         "walks": len(results),
         "distance_error_rms_m": round(float(np.sqrt(np.mean(errors ** 2))), 4) if len(errors) else None,
@@ -229,6 +254,7 @@ def summarise(results: list[FollowResult]) -> dict[str, Any]:
         "lost_s": round(sum(r.lost_s for r in results), 2),
         "collisions": sum(r.collisions for r in results),
         "stop_after_leaving_s": None if None in stops else round(max(stops), 3),
+        "registration_s": None if None in registrations else round(max(registrations), 2),
         "wall_s": round(sum(r.wall_s for r in results), 1),
     }
 
