@@ -255,8 +255,8 @@ class FollowPerson(py_trees.behaviour.Behaviour):
             # when nearer than the set-point) so that it can face them.
             if abs(bearing) > ACKERMANN_CREEP_BEARING_RAD and abs(vx) < ACKERMANN_CREEP_M_S:
                 vx = ACKERMANN_CREEP_M_S if d >= c.set_point_m else -ACKERMANN_CREEP_M_S
-            if vx < 0:
-                wz = -wz  # backing up, the steering turns the nose the other way
+            # wz is the turn rate asked of the chassis, forwards or backwards alike: the base steers for it (the
+            # wheel the other way when backing up).
         return vx, wz
 
     def _vendor(self, d: float) -> tuple[float, float]:
