@@ -319,12 +319,12 @@ def follow_state():
     return _read(body_keys.FOLLOW)
 
 
-def following(registered: bool = True, **settings) -> TreeHarness:
+def following(registered: bool = True, chassis: str = "mecanum", **settings) -> TreeHarness:
     """The person-following tree with the camera at 412 to register and to follow (the tilt the hand-made poses'
     distances are worked out for; the mode follows with it higher), settled, and with the standing person of
     :func:`pose` registered (2.3 m from the camera) unless ``registered`` is false."""
-    h = TreeHarness("person-following", person_following={"camera_servo_position": 412,
-                                                          "register_servo_position": 412, **settings})
+    h = TreeHarness("person-following", chassis=chassis,
+                    person_following={"camera_servo_position": 412, "register_servo_position": 412, **settings})
     settle(h)
     if registered:
         follow(h, pose(), h.config.person_following.register_frames + 6)
@@ -388,6 +388,14 @@ def test_following_holds_still_at_the_set_point_and_never_drives_at_a_person_too
     follow(near, pose(scale=2.6, shift_y=-40), 20)  # the torso fills the frame: well inside the safety distance
     assert follow_state().distance_m < 0.9 and follow_state().status == "too close"
     assert all(c[0] <= 0.0 for c in near.commands) and near.last_command[0] == 0.0
+
+
+@pytest.mark.parametrize("chassis", ["mecanum", "ackermann"])
+def test_backing_off_from_a_person_to_the_left_turns_the_car_to_face_them(chassis):
+    h = following(chassis=chassis)
+    follow(h, pose(scale=1.8, shift_x=-120), 20)  # nearer than the set-point, left of the image's centre
+    vx, _, wz = h.last_command
+    assert vx < 0.0 and wz > 0.1  # the turn rate asked is the same backing up (the base steers for it)
 
 
 def test_following_backs_off_from_a_person_too_close():
