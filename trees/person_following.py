@@ -15,6 +15,9 @@ Tree::
       Register the person          (RUNNING, the car still, until measured; then a beep)
       Tilt the camera to follow    (once)
       Follow the person            (RUNNING; stops when lost or too close)
+
+A robot without servos keeps its camera where it is: the tree registers and follows with the camera model at the
+registration's tilt.
 """
 
 from __future__ import annotations
@@ -32,20 +35,19 @@ from roverbt.perception.body.distance import PersonDistance
 def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
     config: PersonFollowingConfig = ctx.config.person_following
     ranger = PersonDistance(config.register_frames)
-    follow_camera = tilted(ctx.config.camera, config.camera_servo_position)
-    children: list[py_trees.behaviour.Behaviour] = []
-    if ctx.robot.servos is None:  # the camera stays where it is: assumed at the following tilt
-        children.append(RegisterPerson(ctx.robot, ctx.clock, config, follow_camera, ranger))
-    else:
-        children += [
-            MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.register_servo_position},
-                       config.camera_servo_s, "Tilt the camera to register"),
-            RegisterPerson(ctx.robot, ctx.clock, config, tilted(ctx.config.camera, config.register_servo_position),
-                           ranger),
-            MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.camera_servo_position},
-                       config.camera_servo_s, "Tilt the camera to follow"),
-        ]
-    children.append(FollowPerson(ctx.robot, ctx.clock, config, follow_camera, ranger))
+    register_camera = tilted(ctx.config.camera, config.register_servo_position)
+    if ctx.robot.servos is None:  # the camera stays where it is: assumed at the registration's tilt throughout
+        return py_trees.composites.Sequence("Person following", memory=True, children=[
+            RegisterPerson(ctx.robot, ctx.clock, config, register_camera, ranger),
+            FollowPerson(ctx.robot, ctx.clock, config, register_camera, ranger)])
+    children = [
+        MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.register_servo_position},
+                   config.camera_servo_s, "Tilt the camera to register"),
+        RegisterPerson(ctx.robot, ctx.clock, config, register_camera, ranger),
+        MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.camera_servo_position},
+                   config.camera_servo_s, "Tilt the camera to follow"),
+        FollowPerson(ctx.robot, ctx.clock, config, tilted(ctx.config.camera, config.camera_servo_position), ranger),
+    ]
     return py_trees.composites.Sequence("Person following", memory=True, children=children)
 
 

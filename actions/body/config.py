@@ -204,13 +204,12 @@ class PersonFollowingConfig:
     """Person following (the vendor course's body tracking lesson), on the pose instead of a box and depth.
 
     Attributes:
-        rule: ``ours``: distance from where the feet meet the floor (the camera model) or, with the feet out of
-            view, from the torso's size in the image (scaled by the feet's last distances); speed proportional to
-            the distance error, limited in speed and acceleration; turning proportional to the bearing (an
-            Ackermann car steers). ``vendor``: the vendor's law on the same distance: nothing within
-            ``vendor_dead_band_m`` of the set-point, else ``vx = 0.1 x error in cm`` limited to
-            ``vendor_max_m_s`` (in effect full speed or nothing), and ``wz = 0.002 x (image centre - body
-            centre, px)`` within +-0.8 when more than 30 px off centre.
+        rule: both rules range by the torso's size in the image, scaled by the registration (below). ``ours``:
+            the distance filtered, the speed the person's own plus a share of the distance error, limited in speed
+            and acceleration; turning proportional to the bearing (an Ackermann car steers). ``vendor``: the
+            vendor's law: nothing within ``vendor_dead_band_m`` of the set-point, else ``vx = 0.1 x error in cm``
+            limited to ``vendor_max_m_s`` (in effect full speed or nothing), and ``wz = 0.002 x (image centre -
+            body centre, px)`` within +-0.8 when more than 30 px off centre.
         set_point_m: the distance to keep from the camera to the person.
         register_servo_position: before following, the mode tilts the camera here (14 degrees up by default) and,
             the car still, measures the person's torso from where their feet stand (see

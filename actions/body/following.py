@@ -250,13 +250,12 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         vx = self._v + max(-step, min(step, target - self._v))
         bearing = self._bearing or 0.0
         wz = max(-c.max_turn_rad_s, min(c.max_turn_rad_s, c.kp_bearing * bearing))
-        if self.robot.kind == "ackermann":
-            # A car that steers turns only while it rolls: with the person off to a side, creep (forwards, or back
-            # when nearer than the set-point) so that it can face them.
-            if abs(bearing) > ACKERMANN_CREEP_BEARING_RAD and abs(vx) < ACKERMANN_CREEP_M_S:
-                vx = ACKERMANN_CREEP_M_S if d >= c.set_point_m else -ACKERMANN_CREEP_M_S
-            # wz is the turn rate asked of the chassis, forwards or backwards alike: the base steers for it (the
-            # wheel the other way when backing up).
+        # A car that steers turns only while it rolls: with the person off to a side, creep (forwards, or back when
+        # nearer than the set-point) so that it can face them. wz is the turn rate asked of the chassis, forwards or
+        # backwards alike: the base steers for it (the wheel the other way when backing up).
+        creep = abs(bearing) > ACKERMANN_CREEP_BEARING_RAD and abs(vx) < ACKERMANN_CREEP_M_S
+        if self.robot.kind == "ackermann" and creep:
+            vx = ACKERMANN_CREEP_M_S if d >= c.set_point_m else -ACKERMANN_CREEP_M_S
         return vx, wz
 
     def _vendor(self, d: float) -> tuple[float, float]:
