@@ -554,7 +554,7 @@ def test_bearing_is_the_horizontal_angle_to_the_body_positive_left(x, y):
 
 def register(ranger: PersonDistance, joints: np.ndarray, frames: int, camera: CameraModel = CAMERA) -> int:
     """Feeds the same frame ``frames`` times to ``ranger.register``; how many it measured."""
-    return sum(ranger.register(pose_of(joints, camera), camera) for _ in range(frames))
+    return sum(ranger.register(pose_of(joints, camera), camera) is None for _ in range(frames))
 
 
 def test_registering_measures_the_torso_of_a_person_standing_still_and_the_torso_ranges_after():
@@ -574,16 +574,21 @@ def test_registering_measures_the_torso_of_a_person_standing_still_and_the_torso
 
 def test_registering_skips_a_person_who_moves_whose_head_is_cut_or_whose_feet_are_hidden():
     walking = PersonDistance(register_frames=1)
-    assert not any(walking.register(pose_of(standing_joints(2.0 + 0.05 * i, 0.0)), CAMERA) for i in range(12))
+    reasons = {walking.register(pose_of(standing_joints(2.0 + 0.05 * i, 0.0)), CAMERA) for i in range(12)}
+    assert reasons == {"moving"}
     cut = PersonDistance(register_frames=1)
     tall = standing_joints(1.9, 0.0)
     tall[:, 2] *= 1.25  # 2.1 m tall at 1.9 m: the nose above the frame's top
-    assert register(cut, tall, 12) == 0
+    assert {cut.register(pose_of(tall), CAMERA) for _ in range(12)} == {"head out of view"}
     hidden = PersonDistance(register_frames=1)
     vis = np.ones(33)
     vis[[lm.LEFT_HEEL, lm.LEFT_FOOT_INDEX, lm.RIGHT_HEEL, lm.RIGHT_FOOT_INDEX]] = 0.0
-    assert not any(hidden.register(pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA) for _ in range(12))
+    assert {hidden.register(pose_of(standing_joints(2.0, 0.0), visibility=vis), CAMERA)
+            for _ in range(12)} == {"feet out of view"}
     assert register(hidden, standing_joints(2.0, 0.0), STILL_FRAMES) == 1  # the feet back in view, still
+    stride = standing_joints(2.0, 0.0)
+    stride[[lm.LEFT_ANKLE, lm.LEFT_HEEL, lm.LEFT_FOOT_INDEX], 0] += 0.4
+    assert PersonDistance().register(pose_of(stride), CAMERA) == "mid-stride"
 
 
 def test_the_registered_torso_is_the_median_of_its_measurements():

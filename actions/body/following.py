@@ -119,12 +119,14 @@ class RegisterPerson(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=keys.POSE.path, access=Access.READ)
         self.bb.register_key(key=body_keys.FOLLOW.path, access=Access.WRITE)
         self.frames = NewFrames(self.bb, keys.POSE, clock)
+        self.why = "nobody in view"  # why the last frame was not measured
 
     def update(self) -> Status:
         self.robot.stop(self)
         obs = self.frames.next()
-        if obs is not None and obs.value is not None:
-            self.ranger.register(obs.value, self.camera)
+        if obs is not None:
+            self.why = "nobody in view" if obs.value is None else (self.ranger.register(obs.value, self.camera)
+                                                                  or "measured")
         done = self.ranger.registered
         if done and self.robot.buzzer is not None:
             self.robot.sound(self, self.config.registered_hz, self.config.registered_s)
@@ -132,7 +134,7 @@ class RegisterPerson(py_trees.behaviour.Behaviour):
         self.bb.set(body_keys.FOLLOW.path, Stamped(state, self.clock.now()), overwrite=True)
         n, need = len(self.ranger.samples), self.ranger.register_frames
         self.feedback_message = (f"registered: torso {self.ranger.torso_m:.3f} m" if done
-                                 else f"registering ({n}/{need}): {REGISTER_HINT}")
+                                 else f"registering ({n}/{need}, {self.why}): {REGISTER_HINT}")
         return Status.SUCCESS if done else Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:

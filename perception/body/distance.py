@@ -55,8 +55,8 @@ FEET_CUT_OFF_PX = 12.0  # a foot landmark this close to the frame's bottom may b
 FEET_APART_M = 0.15  # feet further apart than this in distance from the camera: mid-stride (one may be lifted)
 TOP_MARGIN_PX = 10.0  # a nose nearer the frame's top than this: the head is cut, and MediaPipe's fit of the body
 # (its feet included) is off by up to 18 %
-STILL_M = 0.03  # registering: each foot within this of its mean place over ...
-STILL_FRAMES = 5  # ... this many frames in a row (the car still too: the places are in the car's frame)
+STILL_PX = 3.0  # registering: each heel and toe within this of its mean place in the image over ...
+STILL_FRAMES = 5  # ... this many frames in a row (the car still too)
 
 
 def feet_points(pose: PoseLandmarks, camera: CameraModel) -> np.ndarray | None:
@@ -165,31 +165,38 @@ class PersonDistance:
         self.samples = []
         self._feet.clear()
 
-    def register(self, pose: PoseLandmarks, camera: CameraModel) -> bool:
+    def register(self, pose: PoseLandmarks, camera: CameraModel) -> str | None:
         """Measures the torso in this frame if the person stands still on both feet, the head and the feet well
-        inside the frame: each foot within STILL_M of its mean place over the last STILL_FRAMES frames (in the
-        car's frame, so the car must be still too) and neither foot further than the other by more than
-        FEET_APART_M.
+        inside the frame: each foot within STILL_PX of its mean place in the image over the last STILL_FRAMES
+        frames (so the car must be still too) and neither foot further than the other by more than FEET_APART_M.
 
         Returns:
-            Whether the frame was measured.
+            None when the frame was measured, else why not (for the person to read): ``feet out of view``,
+            ``mid-stride``, ``torso out of view``, ``head out of view``, ``moving``.
         """
+        px = camera_pixels(pose, camera)
         points = feet_points(pose, camera)
-        self._feet.append(points)
+        self._feet.append(None if points is None else px[[i for foot in FEET for i in foot]])
+        if points is None:
+            return "feet out of view"
         distance = feet_distance_m(pose, camera)
+        if distance is None:
+            return "mid-stride"
         torso = torso_span(pose, camera)
-        if distance is None or torso is None or not head_in_frame(pose, camera):
-            return False
+        if torso is None:
+            return "torso out of view"
+        if not head_in_frame(pose, camera):
+            return "head out of view"
         if len(self._feet) < STILL_FRAMES or any(p is None for p in self._feet):
-            return False
+            return "moving"
         places = np.array(self._feet)
-        if float(np.linalg.norm(places - places.mean(axis=0), axis=2).max()) > STILL_M:
-            return False
+        if float(np.linalg.norm(places - places.mean(axis=0), axis=2).max()) > STILL_PX:
+            return "moving"
         span, azimuth = torso
         rho = (distance - camera.mount_x_m) / math.cos(azimuth)  # horizontal distance from the camera
         self.samples.append(rho * span)
         self.torso_m = float(np.median(self.samples))
-        return True
+        return None
 
     def update(self, pose: PoseLandmarks, camera: CameraModel) -> float | None:
         """The person's forward distance (car frame x, metres ahead of the chassis centre) in this frame, from the
