@@ -354,10 +354,19 @@ def test_registration_holds_the_car_still_until_the_person_has_stood_still_then_
     assert len(h.buzzer.beeps) == 1
 
 
-def test_registration_never_ends_while_the_feet_are_out_of_view():
+def test_registration_backs_away_slowly_from_a_person_too_near_to_see_whole_for_a_while_at_most():
     h = following(registered=False)
-    follow(h, pose(shift_y=60), 40)  # the feet below the frame's bottom
-    assert follow_state().status == "registering" and moving(h) == [] and not h.buzzer.beeps
+    follow(h, pose(shift_y=60), 20)  # the feet below the frame's bottom: nearer than the camera can measure
+    assert follow_state().status == "registering" and not h.buzzer.beeps
+    assert h.last_command == pytest.approx((-0.1, 0.0, 0.0))
+    frames(h, [None] * 3)  # nobody: it stops at once
+    assert h.last_command == (0.0, 0.0, 0.0)
+    follow(h, pose(shift_y=60), 150)  # 10 s more of a person who never comes whole into view
+    backing = [t for t, *c in h.chassis.log if c[0] < 0.0]
+    assert backing[-1] - backing[0] <= 8.0 + 0.5 and h.last_command == (0.0, 0.0, 0.0)
+    still = following(registered=False, back_off=False)
+    follow(still, pose(shift_y=60), 20)
+    assert moving(still) == []
 
 
 def test_following_waits_without_a_person_and_drives_towards_one_beyond_the_set_point():

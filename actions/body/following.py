@@ -27,7 +27,7 @@ from roverbt.common.camera_model import CameraModel
 from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
-from roverbt.perception.body.distance import PersonDistance, bearing_rad
+from roverbt.perception.body.distance import PersonDistance, bearing_rad, torso_span
 from roverbt.perception.body.landmarks import LEFT_SHOULDER, NOSE, RIGHT_SHOULDER
 from roverbt.perception.human.results import PoseLandmarks
 
@@ -95,13 +95,16 @@ class DistanceFilter:
 
 
 REGISTER_HINT = "stand still about 2 m in front of the car, feet and face in view"
+REGISTER_BACK_OFF_S = 8.0  # registering, the car backs away from a person too near to be seen whole this long at most
 
 
 class RegisterPerson(py_trees.behaviour.Behaviour):
     """Holds the car still and measures the person's torso from the feet (:meth:`PersonDistance.register`) in each
     new pose frame; SUCCESS once ``ranger.registered``, RUNNING before (writing ``/body/follow`` with the status
-    ``registering``); the car stays stopped throughout, and one beep (when the robot has a buzzer) says the person
-    is registered.
+    ``registering``); one beep (when the robot has a buzzer) says the person is registered. The car stands still,
+    except that with ``back_off`` set it backs away slowly (``NEAR_BACK_OFF_M_S``, for REGISTER_BACK_OFF_S at most
+    in all) from a person whose torso it sees while their head or feet are out of view (too near to be seen whole);
+    it stops as soon as a frame shows them whole, or none shows them for ``lost_s``.
 
     Args:
         robot: the robot.
@@ -120,14 +123,27 @@ class RegisterPerson(py_trees.behaviour.Behaviour):
         self.bb.register_key(key=body_keys.FOLLOW.path, access=Access.WRITE)
         self.frames = NewFrames(self.bb, keys.POSE, clock)
         self.why = "nobody in view"  # why the last frame was not measured
+        self._too_near_at: float | None = None  # the last frame's stamp when it showed a person too near
+        self._backed_s = 0.0
+        self._t: float | None = None
 
     def update(self) -> Status:
-        self.robot.stop(self)
+        now = self.clock.now()
+        dt, self._t = (0.0 if self._t is None else now - self._t), now
         obs = self.frames.next()
         if obs is not None:
             self.why = "nobody in view" if obs.value is None else (self.ranger.register(obs.value, self.camera)
                                                                   or "measured")
+            near = self.why in ("head out of view", "feet out of view") and torso_span(obs.value, self.camera)
+            self._too_near_at = obs.stamp if near else None
         done = self.ranger.registered
+        backing = (not done and self.config.back_off and self._too_near_at is not None
+                   and now - self._too_near_at <= self.config.lost_s and self._backed_s < REGISTER_BACK_OFF_S)
+        if backing:
+            self._backed_s += dt
+            self.robot.drive(self, -NEAR_BACK_OFF_M_S, 0.0, 0.0)
+        else:
+            self.robot.stop(self)
         if done and self.robot.buzzer is not None:
             self.robot.sound(self, self.config.registered_hz, self.config.registered_s)
         state = FollowState("waiting" if done else "registering")

@@ -1,8 +1,9 @@
 """Person-following trials: ``roverbt run person-following --trials N`` plays N walks of about 60 s.
 
-Each walk (drawn from the seed; in the car's start frame): the person stands facing the car about
-``REGISTER_AT_M`` from its camera until the car beeps (registered; at most ``REGISTER_WAIT_S``), waits
-``AFTER_REGISTER_S`` while the car comes to the set-point, then walks a chain of legs for 60 s: straight on,
+Each walk (drawn from the seed; in the car's start frame): the person stands facing the car 1.6 to 2.6 m
+(``REGISTER_AT_M``) from its camera until the car beeps (registered; at most ``REGISTER_WAIT_S``; nearer than
+about 2 m the car first backs away to see them whole), waits while the car comes to within ``READY_M`` of the
+set-point (at most ``AFTER_REGISTER_S``), then walks a chain of legs for 60 s: straight on,
 turning (30 to 80 degrees to a side over the leg), stopping (2 to 4 s), and walking back towards the car (0.6 to
 1.0 m, then a stop), at 0.25 to 0.4 m/s, facing the way they walk; at the end they step aside and through a door
 (out of view at once).
@@ -36,9 +37,10 @@ from roverbt.tools.body_trials.scenarios import people_world, play, start_pose
 CLEARANCE_M = 1.0  # a walker coming towards the car waits while the camera is nearer than this ...
 MAX_WAIT_S = 3.0  # ... for at most this long at a time (then walks on, into the car if it has not moved)
 WALK_S = 60.0
-REGISTER_AT_M = 2.0  # where the person stands to be registered (from the camera)
-REGISTER_WAIT_S = 10.0  # the person waits for the registration beep this long at most
-AFTER_REGISTER_S = 2.0  # ... and then this long, while the car comes to the set-point
+REGISTER_AT_M = (1.6, 2.6)  # where the person stands to be registered (from the camera)
+REGISTER_WAIT_S = 15.0  # the person waits for the registration beep this long at most ...
+AFTER_REGISTER_S = 6.0  # ... and then this long at most, while the car comes to the set-point ...
+READY_M = 0.15  # ... to within this
 PERSON_RADIUS_M = 0.2
 STILL_M_S = 0.01
 WAIT_LIMIT_S = 60.0  # how much longer than scripted a walk may take with the walker waiting for the car
@@ -108,7 +110,7 @@ def walks(config: Config, n: int, seed: int) -> list[Walk]:
     out = []
     for _ in range(n):
         # The walk in the car's start frame: x ahead, y left; the camera is mount_x ahead of the car's centre.
-        x, y, heading = config.camera.mount_x_m + REGISTER_AT_M, 0.0, 0.0
+        x, y, heading = config.camera.mount_x_m + float(rng.uniform(*REGISTER_AT_M)), 0.0, 0.0
         path = [[0.0, x, y, 180.0]]
         t = 0.0
         while t < WALK_S:
@@ -187,18 +189,23 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
     runner_of: dict[str, LockstepRunner] = {}
 
     def hold(t: float) -> bool:
-        """The walker stands until the registration beep (or REGISTER_WAIT_S), then AFTER_REGISTER_S more."""
-        if rec["walk_from"] is None:
-            beeped = bool(runner_of["runner"].car.buzzer.beeps)
-            if beeped and rec["registered_at"] is None:
-                rec["registered_at"] = t
-            if beeped or t >= REGISTER_WAIT_S:
-                rec["walk_from"] = t + AFTER_REGISTER_S
-        return rec["walk_from"] is None or t < rec["walk_from"]
+        return rec["walk_from"] is None  # set by on_tick
+
+    def start_walking(now: float, distance: float | None) -> None:
+        """The walker stands until the registration beep (or REGISTER_WAIT_S), then until the car is within READY_M
+        of the set-point (or AFTER_REGISTER_S)."""
+        if rec["registered_at"] is None and runner_of["runner"].car.buzzer.beeps:
+            rec["registered_at"] = now
+        waited = now - (rec["registered_at"] if rec["registered_at"] is not None else REGISTER_WAIT_S)
+        ready = distance is not None and abs(distance - set_point) < READY_M
+        if waited >= 0.0 and (ready or waited >= AFTER_REGISTER_S):
+            rec["walk_from"] = now
 
     def on_tick(r: LockstepRunner) -> None:
         now = r.clock.now()
         seen, distance = _in_view(r)
+        if rec["walk_from"] is None:
+            start_walking(now, distance)
         person = r.car.people_at()[0].joints
         feet = (person["left_ankle"] + person["right_ankle"]) / 2
         near = relative(r.car.vehicle.pose, (float(feet[0]), float(feet[1]), 0.0))
@@ -208,7 +215,7 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
         rec["touching"] = touching
         if rec["left_at"] is None and seen and distance is not None:
             rec["min"] = min(rec["min"], distance)
-            if rec["walk_from"] is not None and now >= rec["walk_from"]:
+            if rec["walk_from"] is not None and now > rec["walk_from"]:
                 rec["errors"].append(distance - set_point)
         if walker["person"] is not None and walker["person"].script_t >= walk.leave_s and rec["left_at"] is None:
             rec["left_at"] = now
