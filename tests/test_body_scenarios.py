@@ -65,10 +65,11 @@ def test_raises_move_the_car_once_each_and_each_move_is_rearmed_with_a_beep():
 
 def test_person_following_keeps_its_distance_and_stops_when_the_person_leaves():
     walk = following.walks(CONFIG, 1, seed=2)[0]
-    short = following.Walk({**walk.person, "path": [p for p in walk.person["path"] if p[0] <= 14.0]}, 14.05, 16.0)
-    last = short.person["path"][-1]
-    side = math.atan2(last[2] - short.person["path"][-2][2], last[1] - short.person["path"][-2][1]) + math.pi / 2
-    short.person["path"].append([14.05, last[1] + 30 * math.cos(side), last[2] + 30 * math.sin(side)])
+    path = [p for p in walk.person["path"] if p[0] <= 14.0]  # the first legs, then through a door
+    last = path[-1]
+    short = following.Walk({**walk.person, "path": path}, last[0], last[0] + 3.05)
+    side = math.atan2(last[2] - path[-2][2], last[1] - path[-2][1]) + math.pi / 2
+    path.append([last[0] + 0.05, last[1] + 30 * math.cos(side), last[2] + 30 * math.sin(side)])
     result = following.run_walk(CONFIG, "mecanum", short, seed=2)
     errors = np.array(result.errors)
     assert np.sqrt(np.mean(errors ** 2)) < 0.3  # the first legs, with the car catching up (60 s walks: <= 0.15)

@@ -134,7 +134,8 @@ class RegisterPerson(py_trees.behaviour.Behaviour):
         if obs is not None:
             self.why = "nobody in view" if obs.value is None else (self.ranger.register(obs.value, self.camera)
                                                                   or "measured")
-            near = self.why in ("head out of view", "feet out of view") and torso_span(obs.value, self.camera)
+            partly = self.why in ("head out of view", "feet out of view")
+            near = partly and torso_span(obs.value, self.camera) is not None
             self._too_near_at = obs.stamp if near else None
         done = self.ranger.registered
         backing = (not done and self.config.back_off and self._too_near_at is not None

@@ -142,14 +142,14 @@ def walks(config: Config, n: int, seed: int) -> list[Walk]:
         x, y = x + 0.4 * math.cos(side), y + 0.4 * math.sin(side)
         t += 1.0
         path.append([t, x, y])
-        leave = t + 0.05
-        path.append([leave, x + 30.0 * math.cos(side), y + 30.0 * math.sin(side)])
+        leave = t  # then gone in 0.05 s (through a door 30 m on: out of view or too far to see)
+        path.append([leave + 0.05, x + 30.0 * math.cos(side), y + 30.0 * math.sin(side)])
         world_path = []
         for point in path:
             wx, wy, _ = compose(car, (point[1], point[2], 0.0))
             world_path.append([point[0], wx, wy] + ([point[3] + math.degrees(car[2])] if len(point) > 3 else []))
         look = {"height": float(rng.uniform(1.6, 1.9)), "shirt": [int(v) for v in rng.integers(30, 230, size=3)]}
-        out.append(Walk({**look, "path": world_path}, leave, leave + 3.0))
+        out.append(Walk({**look, "path": world_path}, leave, leave + 3.05))
     return out
 
 
@@ -213,12 +213,12 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
         if touching and not rec["touching"]:
             rec["collisions"] += 1
         rec["touching"] = touching
+        if walker["person"] is not None and walker["person"].script_t > walk.leave_s and rec["left_at"] is None:
+            rec["left_at"] = now
         if rec["left_at"] is None and seen and distance is not None:
             rec["min"] = min(rec["min"], distance)
             if rec["walk_from"] is not None and now > rec["walk_from"]:
                 rec["errors"].append(distance - set_point)
-        if walker["person"] is not None and walker["person"].script_t >= walk.leave_s and rec["left_at"] is None:
-            rec["left_at"] = now
         if rec["left_at"] is not None and now >= rec["left_at"] + 3.0:
             r.finished = True
         still = r.car.vehicle.speed < STILL_M_S and abs(r.car.vehicle.wz) < 0.02
