@@ -420,7 +420,19 @@ def test_following_stops_when_the_person_is_lost():
     lost_at = h.now
     frames(h, [None] * 10)
     stops = [t for t, *c in h.chassis.log if t > lost_at and not any(c)]
-    assert stops and stops[0] - lost_at <= h.config.person_following.lost_s + 2 * DT
+    assert stops and stops[0] - lost_at <= DT + 1e-9  # a frame without the person: stopped at the next tick
+    assert h.last_command == (0.0, 0.0, 0.0) and follow_state().status == "lost"
+
+
+def test_following_stops_when_pose_frames_stop_coming():
+    h = following()
+    follow(h, pose(), 20)
+    assert h.last_command[0] > 0.1
+    last_frame = h.now - 2 * DT
+    h.tick(n=10)  # the worker has stalled: no new frame
+    stops = [t for t, *c in h.chassis.log if t > last_frame and not any(c)]
+    lost_s = h.config.person_following.lost_s
+    assert stops and lost_s < stops[0] - last_frame <= lost_s + 2 * DT
     assert h.last_command == (0.0, 0.0, 0.0) and follow_state().status == "lost"
 
 

@@ -220,7 +220,8 @@ class PersonFollowingConfig:
         registered_hz, registered_s: the beep that says the person is registered.
         safety_m: closer than this, the car stops (and backs off with ``ours`` only when ``back_off`` is set).
         back_off: ours: back away (at most ``max_speed_m_s``) while the person is nearer than the set-point.
-        lost_s: no person for this long stops the car.
+        lost_s: no frame with the person for this long stops the car (as does a frame in which the pose model
+            found nobody).
         kp_distance: ours: forward speed per metre of distance error, 1/s.
         kp_bearing: ours: turn rate per radian of bearing, 1/s.
         max_speed_m_s, max_accel_m_s2: ours: speed and acceleration limits.

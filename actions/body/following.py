@@ -7,8 +7,8 @@ their torso (:class:`roverbt.perception.body.distance.PersonDistance`: from wher
 in view up close. ``ours`` (see :class:`~roverbt.actions.body.config.PersonFollowingConfig`) filters the distance
 (an alpha-beta filter, which also estimates how fast it changes), drives at the person's own speed plus a share of
 the distance error, limited in speed and acceleration, and turns towards the bearing; ``vendor`` is the vendor's
-law on the same distance. Without a person for ``lost_s`` the car stops; nearer than ``safety_m`` it never drives
-towards the person.
+law on the same distance. On a frame without a person, or none with one for ``lost_s``, the car stops; nearer than
+``safety_m`` it never drives towards the person.
 """
 
 from __future__ import annotations
@@ -160,8 +160,8 @@ class RegisterPerson(py_trees.behaviour.Behaviour):
 
 
 class FollowPerson(py_trees.behaviour.Behaviour):
-    """Follows the person in ``/perception/pose``; RUNNING always, writes ``/body/follow`` every tick. Preempted,
-    it stops the car.
+    """Follows the person in ``/perception/pose``; RUNNING always, writes ``/body/follow`` every tick. It stops the
+    car on a frame without a person, or when no frame has shown one for ``lost_s``; preempted, it stops the car.
 
     Args:
         robot: the robot.
@@ -184,6 +184,7 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self.filter = DistanceFilter()
         self.state = FollowState()
         self._seen_at: float | None = None
+        self._nobody = False  # the newest frame showed nobody
         self._bearing: float | None = None
         self._centre_offset_px = 0.0
         self._v = 0.0
@@ -199,10 +200,15 @@ class FollowPerson(py_trees.behaviour.Behaviour):
         self._t = now
         self._measure_speed()
         obs = self.frames.next()
-        if obs is not None and obs.value is not None:
-            self._observe(obs.value, obs.stamp)
+        if obs is not None:
+            # A frame in which the pose model found nobody is its decision that the person has gone: stop at once
+            # (lost_s covers frames that stop coming).
+            self._nobody = obs.value is None
+            if obs.value is not None:
+                self._observe(obs.value, obs.stamp)
         c = self.config
-        if self._seen_at is None or now - self._seen_at > c.lost_s or self.filter.distance is None:
+        gone = self._nobody or self._seen_at is None or now - self._seen_at > c.lost_s
+        if gone or self.filter.distance is None:
             status = "waiting" if self._seen_at is None else "lost"
             self._v = 0.0
             self.filter.reset()
