@@ -213,13 +213,15 @@ class PersonFollowingConfig:
         set_point_m: the distance to keep from the camera to the person.
         register_servo_position: before following, the mode tilts the camera here (14 degrees up by default) and,
             the car still, measures the person's torso from where their feet stand (see
-            :mod:`roverbt.perception.body.distance`) while they stand still, feet and face in view (about 1.8 to
-            3 m away); then it tilts the camera to ``camera_servo_position`` (23 degrees up: the head stays in
-            view to about 1.2 m) and ranges by the torso.
+            :mod:`roverbt.perception.body.distance`) while they stand still, feet and face in view (about 2 to
+            3 m away; nearer, it first backs away slowly while ``back_off`` is set); then it tilts the camera to
+            ``camera_servo_position`` (23 degrees up: the head stays in view to about 1.2 m) and ranges by the
+            torso.
         register_frames: how many still frames the registration measures (their median is the torso).
         registered_hz, registered_s: the beep that says the person is registered.
         safety_m: closer than this, the car stops (and backs off with ``ours`` only when ``back_off`` is set).
-        back_off: ours: back away (at most ``max_speed_m_s``) while the person is nearer than the set-point.
+        back_off: ours: back away (at most ``max_speed_m_s``) while the person is nearer than the set-point; and,
+            registering, from a person too near to be seen whole.
         lost_s: no frame with the person for this long stops the car (as does a frame in which the pose model
             found nobody).
         kp_distance: ours: forward speed per metre of distance error, 1/s.
