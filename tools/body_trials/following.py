@@ -11,7 +11,7 @@ turning (30 to 80 degrees to a side over the leg), stopping (2 to 4 s), and walk
 Scores, from the start of the walk: ``distance_error_rms_m`` (the true horizontal distance from the camera to the
 person minus the set-point, while the person is in view), ``min_distance_m``, ``lost_s`` (time the tree had lost
 the person before they left), ``collisions`` (the car's body within 0.2 m of the person's feet),
-``stop_after_leaving_s`` (from the moment the person is out of view to the car's standstill; the worst walk),
+``stop_after_leaving_s`` (from the person's step through the door to the car's standstill; the worst walk),
 ``registration_s`` (from the start to the registration beep; the worst walk; None: a walk never registered).
 """
 
