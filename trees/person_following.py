@@ -36,17 +36,18 @@ def build(ctx: BuildContext) -> py_trees.behaviour.Behaviour:
     config: PersonFollowingConfig = ctx.config.person_following
     ranger = PersonDistance(config.register_frames)
     register_camera = tilted(ctx.config.camera, config.register_servo_position)
-    if ctx.robot.servos is None:  # the camera stays where it is: assumed at the registration's tilt throughout
-        return py_trees.composites.Sequence("Person following", memory=True, children=[
-            RegisterPerson(ctx.robot, ctx.clock, config, register_camera, ranger),
-            FollowPerson(ctx.robot, ctx.clock, config, register_camera, ranger)])
-    children = [
+    # A robot without servos keeps its camera where it is: assumed at the registration's tilt throughout.
+    no_servos = ctx.robot.servos is None
+    follow_camera = register_camera if no_servos else tilted(ctx.config.camera, config.camera_servo_position)
+    register = RegisterPerson(ctx.robot, ctx.clock, config, register_camera, ranger)
+    follow = FollowPerson(ctx.robot, ctx.clock, config, follow_camera, ranger)
+    children: list[py_trees.behaviour.Behaviour] = [register, follow] if no_servos else [
         MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.register_servo_position},
                    config.camera_servo_s, "Tilt the camera to register"),
-        RegisterPerson(ctx.robot, ctx.clock, config, register_camera, ranger),
+        register,
         MoveServos(ctx.robot, ctx.clock, {config.camera_servo: config.camera_servo_position},
                    config.camera_servo_s, "Tilt the camera to follow"),
-        FollowPerson(ctx.robot, ctx.clock, config, tilted(ctx.config.camera, config.camera_servo_position), ranger),
+        follow,
     ]
     return py_trees.composites.Sequence("Person following", memory=True, children=children)
 

@@ -27,7 +27,7 @@ from roverbt.common.camera_model import CameraModel
 from roverbt.common.clock import Clock
 from roverbt.common.stamped import Stamped
 from roverbt.hardware.robot import Robot
-from roverbt.perception.body.distance import PersonDistance, bearing_rad, torso_span
+from roverbt.perception.body.distance import PersonDistance, bearing_rad
 from roverbt.perception.body.landmarks import LEFT_SHOULDER, NOSE, RIGHT_SHOULDER
 from roverbt.perception.human.results import PoseLandmarks
 
@@ -134,8 +134,8 @@ class RegisterPerson(py_trees.behaviour.Behaviour):
         if obs is not None:
             self.why = "nobody in view" if obs.value is None else (self.ranger.register(obs.value, self.camera)
                                                                   or "measured")
-            partly = self.why in ("head out of view", "feet out of view")
-            near = partly and torso_span(obs.value, self.camera) is not None
+            # The torso in view (the ranger checks it first) but the head or the feet not: too near to see whole.
+            near = self.why in ("head out of view", "feet out of view")
             self._too_near_at = obs.stamp if near else None
         done = self.ranger.registered
         backing = (not done and self.config.back_off and self._too_near_at is not None

@@ -85,7 +85,11 @@ def feet_distance_m(pose: PoseLandmarks, camera: CameraModel) -> float | None:
     """The forward distance (car frame x, metres ahead of the chassis centre) of the person's ankles: the mean of
     :func:`feet_points`; None without both feet, or with one further than the other from the camera by more than
     FEET_APART_M (mid-stride)."""
-    points = feet_points(pose, camera)
+    return _standing_distance_m(feet_points(pose, camera), camera)
+
+
+def _standing_distance_m(points: np.ndarray | None, camera: CameraModel) -> float | None:
+    """:func:`feet_distance_m` from the :func:`feet_points` already found."""
     if points is None:
         return None
     ranges = np.hypot(points[:, 0] - camera.mount_x_m, points[:, 1])
@@ -171,20 +175,21 @@ class PersonDistance:
         frames (so the car must be still too) and neither foot further than the other by more than FEET_APART_M.
 
         Returns:
-            None when the frame was measured, else why not (for the person to read): ``feet out of view``,
-            ``mid-stride``, ``torso out of view``, ``head out of view``, ``moving``.
+            None when the frame was measured, else why not (for the person to read), checked in this order:
+            ``torso out of view``, ``feet out of view``, ``mid-stride``, ``head out of view``, ``moving`` (so
+            every reason after the first means the torso is in view).
         """
         px = camera_pixels(pose, camera)
         points = feet_points(pose, camera)
         self._feet.append(None if points is None else px[[i for foot in FEET for i in foot]])
-        if points is None:
-            return "feet out of view"
-        distance = feet_distance_m(pose, camera)
-        if distance is None:
-            return "mid-stride"
         torso = torso_span(pose, camera)
         if torso is None:
             return "torso out of view"
+        if points is None:
+            return "feet out of view"
+        distance = _standing_distance_m(points, camera)
+        if distance is None:
+            return "mid-stride"
         if not head_in_frame(pose, camera):
             return "head out of view"
         if len(self._feet) < STILL_FRAMES or any(p is None for p in self._feet):
