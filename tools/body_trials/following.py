@@ -186,15 +186,14 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
     g = geometry(chassis)
     rec: dict[str, Any] = {"errors": [], "min": math.inf, "lost": 0.0, "collisions": 0, "left_at": None,
                            "stopped": None, "touching": False, "registered_at": None, "walk_from": None}
-    runner_of: dict[str, LockstepRunner] = {}
 
     def hold(t: float) -> bool:
         return rec["walk_from"] is None  # set by on_tick
 
-    def start_walking(now: float, distance: float | None) -> None:
+    def start_walking(r: LockstepRunner, now: float, distance: float | None) -> None:
         """The walker stands until the registration beep (or REGISTER_WAIT_S), then until the car is within READY_M
         of the set-point (or AFTER_REGISTER_S)."""
-        if rec["registered_at"] is None and runner_of["runner"].car.buzzer.beeps:
+        if rec["registered_at"] is None and r.car.buzzer.beeps:
             rec["registered_at"] = now
         waited = now - (rec["registered_at"] if rec["registered_at"] is not None else REGISTER_WAIT_S)
         ready = distance is not None and abs(distance - set_point) < READY_M
@@ -205,7 +204,7 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
         now = r.clock.now()
         seen, distance = _in_view(r)
         if rec["walk_from"] is None:
-            start_walking(now, distance)
+            start_walking(r, now, distance)
         person = r.car.people_at()[0].joints
         feet = (person["left_ankle"] + person["right_ankle"]) / 2
         near = relative(r.car.vehicle.pose, (float(feet[0]), float(feet[1]), 0.0))
@@ -228,7 +227,6 @@ def run_walk(config: Config, chassis: str, walk: Walk, seed: int) -> FollowResul
     walker: dict[str, CourteousWalker | None] = {"person": None}
 
     def courteous(runner: LockstepRunner) -> list[CourteousWalker]:
-        runner_of["runner"] = runner
         walker["person"] = CourteousWalker(ScriptedPerson.from_dict(walk.person), lambda: runner.car.vehicle.pose,
                                            runner.config.camera.mount_x_m, hold)
         return [walker["person"]]
